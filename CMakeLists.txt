@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.18)
+project(jamode VERSION 0.1.0 LANGUAGES C CXX)
+
+option(JAMODE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(JAMODE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(SUNDIALS 6.4 REQUIRED CONFIG COMPONENTS arkode cvode nvecserial sunlinsolklu)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+add_library(jamode_warnings INTERFACE)
+target_compile_options(jamode_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
+
+configure_file(include/jamode/core/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/jamode/core/version.hpp @ONLY)
+
+# The physics and io library; the CLI and the tests link it.
+add_library(jamode_lib STATIC
+  src/geometry/affine.cpp
+  src/geometry/cell_list.cpp
+  src/packing/packing.cpp
+  src/packing/generate.cpp
+  src/system/force_field.cpp
+  src/system/disk_system.cpp
+  src/integrate/arkode_integrator.cpp
+  src/minimize/minimizer.cpp
+  src/analysis/measurements.cpp
+  src/io/atomic_file.cpp
+  src/io/hdf5_handle.cpp
+  src/io/packing_file.cpp
+  src/draw/svg.cpp
+  src/cli/cli.cpp
+)
+target_include_directories(jamode_lib PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_features(jamode_lib PUBLIC cxx_std_17)
+target_link_libraries(jamode_lib
+  PUBLIC Eigen3::Eigen
+  PRIVATE jamode_warnings CLI11::CLI11 hdf5::hdf5
+          SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsolklu)
+if(JAMODE_NATIVE)
+  target_compile_options(jamode_lib PUBLIC -march=native)
+endif()
+
+add_executable(jamode src/cli/main.cpp)
+target_link_libraries(jamode PRIVATE jamode_lib jamode_warnings)
+
+if(JAMODE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,76 @@
+// ARKODE (ARKStep) backends: explicit Runge-Kutta now ("arkode-erk"),
+// the implicit tables with Newton and KLU to follow ("arkode-dirk").
+//
+// Every explicit table runs through ARKStepCreate(f, NULL, ...). SUNDIALS
+// 6.4.1's ERKStep wrongly treats every table with c_s = 1 as FSAL and loses
+// order with Heun-Euler, ARK324, ARK436, Sayfy-Aburub, ARK548, Verner and
+// Fehlberg 13-7-8 (fixed upstream in 6.7.0); ARKStep with fi = NULL keeps
+// every table's order, and one wrapper then serves the explicit and the
+// implicit methods alike.
+//
+// Tolerances are absolute by default: positions are of order L, so a
+// relative tolerance on them would allow errors far above the overlaps near
+// jamming (~1e-8). atol applies to positions and tangential stretches (both
+// lengths) and atol * 2 / sigma_s to angles (an angle times the lever arm
+// sigma/2 is a length); velocities in the inertial model get atol too.
+#pragma once
+
+#include <exception>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "jamode/integrate/integrator.hpp"
+
+namespace jamode {
+
+struct ArkodeOptions {
+  std::string table = "ARKODE_DORMAND_PRINCE_7_4_5";  ///< ERK table name
+  double rtol = 0.0;
+  double atol = 1e-10;
+  double initial_step = 1e-2;  ///< avoids h0 collapse at zero components (xi = 0)
+  double max_step = 0.0;       ///< 0: no limit
+  void validate() const;
+};
+
+class ArkodeIntegrator final : public Integrator {
+ public:
+  explicit ArkodeIntegrator(const ArkodeOptions& options);
+  ~ArkodeIntegrator() override;
+  std::string name() const override { return "arkode-erk"; }
+  void initialize(DiskSystem& system, double t0) override;
+  AdvanceResult advance(double t_limit) override;
+  double time() const override { return t_; }
+  SolverStats stats() const override;
+
+  /// Used by the C callbacks.
+  struct Callbacks;
+
+ private:
+  void create(double t0);
+  void restart(bool size_changed);
+  void set_tolerances();
+  void set_roots();
+  void check(int flag, const char* call);
+  [[noreturn]] void fail(int flag, const char* call);
+
+  ArkodeOptions options_;
+  DiskSystem* system_ = nullptr;
+  struct Handles;
+  std::unique_ptr<Handles> h_;
+  double t_ = 0.0;
+  double t_stop_ = 0.0;
+  bool stop_set_ = false;
+  std::vector<int> rootsfound_;
+  std::exception_ptr pending_;
+  std::string last_message_;
+  SolverStats accumulated_;
+  double wall_ = 0.0;
+
+  friend struct Callbacks;
+};
+
+/// The explicit tables selectable by name (ARKODE_* enum spelling).
+std::vector<std::string> arkode_erk_tables();
+
+}  // namespace jamode

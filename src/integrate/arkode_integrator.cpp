@@ -1,0 +1,238 @@
+#include "jamode/integrate/arkode_integrator.hpp"
+
+#include <arkode/arkode_arkstep.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "jamode/core/error.hpp"
+
+namespace jamode {
+
+SolverStats& SolverStats::operator+=(const SolverStats& o) {
+  steps += o.steps;
+  failed_steps += o.failed_steps;
+  rhs_evals += o.rhs_evals;
+  root_evals += o.root_evals;
+  jac_evals += o.jac_evals;
+  lin_setups += o.lin_setups;
+  lin_solves += o.lin_solves;
+  restarts += o.restarts;
+  resizes += o.resizes;
+  events += o.events;
+  wall_seconds += o.wall_seconds;
+  return *this;
+}
+
+std::vector<std::string> arkode_erk_tables() {
+  return {"ARKODE_HEUN_EULER_2_1_2",     "ARKODE_BOGACKI_SHAMPINE_4_2_3",
+          "ARKODE_ARK324L2SA_ERK_4_2_3", "ARKODE_ZONNEVELD_5_3_4",
+          "ARKODE_ARK436L2SA_ERK_6_3_4", "ARKODE_SAYFY_ABURUB_6_3_4",
+          "ARKODE_CASH_KARP_6_4_5",      "ARKODE_FEHLBERG_6_4_5",
+          "ARKODE_DORMAND_PRINCE_7_4_5", "ARKODE_ARK548L2SA_ERK_8_4_5",
+          "ARKODE_VERNER_8_5_6",         "ARKODE_FEHLBERG_13_7_8",
+          "ARKODE_ARK437L2SA_ERK_7_3_4", "ARKODE_ARK548L2SAb_ERK_8_4_5"};
+}
+
+void ArkodeOptions::validate() const {
+  std::ostringstream msg;
+  bool known = false;
+  for (const auto& t : arkode_erk_tables()) known = known || t == table;
+  if (!known) msg << "table '" << table << "' is not an embedded ARKODE ERK table";
+  else if (!(rtol >= 0 && rtol < 1)) msg << "rtol must lie in [0, 1) (got " << rtol << ")";
+  else if (!(atol > 0 && std::isfinite(atol))) msg << "atol must be > 0 (got " << atol << ")";
+  else if (!(initial_step >= 0)) msg << "initial_step must be >= 0 (got " << initial_step << ")";
+  else if (!(max_step >= 0)) msg << "max_step must be >= 0 (got " << max_step << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+struct ArkodeIntegrator::Handles {
+  sundials::Context context;
+  N_Vector y = nullptr;
+  N_Vector abstol = nullptr;
+  void* mem = nullptr;
+  ~Handles() { clear(); }
+  void clear() {
+    if (mem) ARKStepFree(&mem);
+    if (y) N_VDestroy(y);
+    if (abstol) N_VDestroy(abstol);
+    mem = nullptr;
+    y = abstol = nullptr;
+  }
+};
+
+// The C callbacks: never let an exception escape into SUNDIALS.
+struct ArkodeIntegrator::Callbacks {
+  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
+    auto* self = static_cast<ArkodeIntegrator*>(data);
+    try {
+      self->system_->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      return 0;
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* data) {
+    auto* self = static_cast<ArkodeIntegrator*>(data);
+    try {
+      self->system_->roots(t, N_VGetArrayPointer(y), g);
+      return 0;
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+  }
+  static void error(int /*code*/, const char* module, const char* function, char* msg,
+                    void* data) {
+    auto* self = static_cast<ArkodeIntegrator*>(data);
+    self->last_message_ = std::string(module) + "::" + function + ": " + msg;
+  }
+};
+
+ArkodeIntegrator::ArkodeIntegrator(const ArkodeOptions& options)
+    : options_(options), h_(std::make_unique<Handles>()) {
+  options_.validate();
+}
+
+ArkodeIntegrator::~ArkodeIntegrator() = default;
+
+[[noreturn]] void ArkodeIntegrator::fail(int flag, const char* call) {
+  if (pending_) {
+    auto e = pending_;
+    pending_ = nullptr;
+    std::rethrow_exception(e);
+  }
+  std::ostringstream msg;
+  msg << name() << ": " << call << " failed with " << ARKStepGetReturnFlagName(flag) << " at t = "
+      << t_;
+  if (!last_message_.empty()) msg << " (" << last_message_ << ")";
+  throw IntegrationError(msg.str());
+}
+
+void ArkodeIntegrator::check(int flag, const char* call) {
+  if (flag < 0) fail(flag, call);
+}
+
+void ArkodeIntegrator::set_tolerances() {
+  const std::size_t n = system_->size();
+  if (h_->abstol) N_VDestroy(h_->abstol);
+  h_->abstol = N_VNew_Serial(static_cast<sunindextype>(n), h_->context);
+  double* a = N_VGetArrayPointer(h_->abstol);
+  const std::size_t dof = system_->dof_per_disk();
+  const bool frictional = system_->frictional();
+  for (std::size_t i = 0; i < system_->n_disks(); ++i)
+    for (std::size_t k = 0; k < dof; ++k) {
+      // angle (and spin) components: atol * 2 / sigma_s, lengths: atol
+      const bool angular = frictional && (k == 2 || k == 5);
+      a[i * dof + k] = angular ? 2.0 * options_.atol : options_.atol;
+    }
+  for (std::size_t k = system_->n_disks() * dof; k < n; ++k) a[k] = options_.atol;
+  check(ARKStepSVtolerances(h_->mem, options_.rtol, h_->abstol), "ARKStepSVtolerances");
+}
+
+void ArkodeIntegrator::set_roots() {
+  rootsfound_.assign(system_->n_roots(), 0);
+  check(ARKStepRootInit(h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
+        "ARKStepRootInit");
+  std::vector<int> dir = system_->root_directions();
+  check(ARKStepSetRootDirection(h_->mem, dir.data()), "ARKStepSetRootDirection");
+  check(ARKStepSetNoInactiveRootWarn(h_->mem), "ARKStepSetNoInactiveRootWarn");
+}
+
+void ArkodeIntegrator::create(double t0) {
+  h_->clear();
+  const std::size_t n = system_->size();
+  h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->context);
+  system_->pack_state(N_VGetArrayPointer(h_->y));
+  h_->mem = ARKStepCreate(&Callbacks::rhs, nullptr, t0, h_->y, h_->context);
+  if (!h_->mem) throw IntegrationError(name() + ": ARKStepCreate failed");
+  check(ARKStepSetUserData(h_->mem, this), "ARKStepSetUserData");
+  check(ARKStepSetErrHandlerFn(h_->mem, &Callbacks::error, this), "ARKStepSetErrHandlerFn");
+  check(ARKStepSetTableName(h_->mem, "ARKODE_DIRK_NONE", options_.table.c_str()),
+        "ARKStepSetTableName");
+  set_tolerances();
+  if (options_.initial_step > 0)
+    check(ARKStepSetInitStep(h_->mem, options_.initial_step), "ARKStepSetInitStep");
+  if (options_.max_step > 0)
+    check(ARKStepSetMaxStep(h_->mem, options_.max_step), "ARKStepSetMaxStep");
+  set_roots();
+}
+
+void ArkodeIntegrator::initialize(DiskSystem& system, double t0) {
+  // One integration per initialize(): counters start from zero and stay
+  // cumulative over the restarts that events cause.
+  accumulated_ = SolverStats{};
+  wall_ = 0.0;
+  system_ = &system;
+  t_ = t0;
+  create(t0);
+}
+
+void ArkodeIntegrator::restart(bool size_changed) {
+  if (size_changed) {
+    N_Vector y = N_VNew_Serial(static_cast<sunindextype>(system_->size()), h_->context);
+    system_->pack_state(N_VGetArrayPointer(y));
+    check(ARKStepResize(h_->mem, y, 1.0, t_, nullptr, nullptr), "ARKStepResize");
+    N_VDestroy(h_->y);
+    h_->y = y;
+    set_tolerances();
+    ++accumulated_.resizes;
+  } else {
+    system_->pack_state(N_VGetArrayPointer(h_->y));
+    check(ARKStepReset(h_->mem, t_, h_->y), "ARKStepReset");
+    ++accumulated_.restarts;
+  }
+  set_roots();
+}
+
+AdvanceResult ArkodeIntegrator::advance(double t_limit) {
+  const auto start = std::chrono::steady_clock::now();
+  struct Timer {
+    double& total;
+    std::chrono::steady_clock::time_point start;
+    ~Timer() {
+      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+  } timer{wall_, start};
+
+  if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
+  if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
+  if (std::isfinite(t_limit)) check(ARKStepSetStopTime(h_->mem, t_limit), "ARKStepSetStopTime");
+  sunrealtype tret = t_;
+  const int flag = ARKStepEvolve(h_->mem, t_limit, h_->y, &tret, ARK_ONE_STEP);
+  if (flag < 0) fail(flag, "ARKStepEvolve");
+  t_ = tret;
+  if (flag == ARK_ROOT_RETURN) {
+    check(ARKStepGetRootInfo(h_->mem, rootsfound_.data()), "ARKStepGetRootInfo");
+    const EventOutcome outcome =
+        system_->handle_events(t_, N_VGetArrayPointer(h_->y), rootsfound_.data());
+    restart(outcome.size_changed);
+    return {AdvanceStatus::event, t_};
+  }
+  system_->unpack_state(N_VGetArrayPointer(h_->y));
+  return {flag == ARK_TSTOP_RETURN ? AdvanceStatus::limit : AdvanceStatus::step, t_};
+}
+
+SolverStats ArkodeIntegrator::stats() const {
+  SolverStats s = accumulated_;
+  if (h_->mem) {
+    long steps = 0, attempts = 0;
+    ARKStepGetNumSteps(h_->mem, &steps);
+    ARKStepGetNumStepAttempts(h_->mem, &attempts);
+    s.steps += steps;
+    s.failed_steps += attempts - steps;
+  }
+  if (system_) {
+    s.rhs_evals = system_->rhs_evaluations();
+    s.root_evals = system_->root_evaluations();
+    s.events = system_->event_counts();
+  }
+  s.wall_seconds = wall_;
+  return s;
+}
+
+}  // namespace jamode

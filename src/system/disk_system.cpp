@@ -1,0 +1,439 @@
+#include "jamode/system/disk_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "jamode/core/error.hpp"
+#include "jamode/system/force_field.hpp"
+
+namespace jamode {
+
+void ChatterOptions::validate() const {
+  std::ostringstream msg;
+  if (max_events < 1) msg << "chatter.max_events must be >= 1 (got " << max_events << ")";
+  else if (!(window > 0)) msg << "chatter.window must be > 0 (got " << window << ")";
+  else if (!(first_hold > 0)) msg << "chatter.first_hold must be > 0 (got " << first_hold << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+void DiskSystemOptions::validate() const {
+  if (!(skin > 0 && std::isfinite(skin)))
+    throw ConfigError("skin must be > 0 (got " + std::to_string(skin) + ")");
+  if (!(cone_margin >= 0 && cone_margin < 1e-3))
+    throw ConfigError("cone_margin must lie in [0, 1e-3) (got " + std::to_string(cone_margin) +
+                      ")");
+  chatter.validate();
+}
+
+EventCounts& EventCounts::operator+=(const EventCounts& o) {
+  creation += o.creation;
+  breakage += o.breakage;
+  stick_to_slip += o.stick_to_slip;
+  slip_to_stick += o.slip_to_stick;
+  neighbour_rebuilds += o.neighbour_rebuilds;
+  chatter_holds += o.chatter_holds;
+  return *this;
+}
+
+DiskSystem::DiskSystem(Packing packing, const ModelParams& model,
+                       const DiskSystemOptions& options)
+    : packing_(std::move(packing)), model_(model), options_(options) {
+  options_.validate();
+  validate_packing(packing_);
+  law_ = model_.contact_law(packing_.mu);
+  n_disks_ = packing_.size();
+  frictional_ = packing_.mu > 0.0;
+  dof_ = (frictional_ ? 3 : 2) * (inertial() ? 2 : 1);
+  max_diameter_ = *std::max_element(packing_.diameters.begin(), packing_.diameters.end());
+  inv_rot_drag_.resize(n_disks_);
+  inv_inertia_.resize(n_disks_);
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    inv_rot_drag_[i] = 1.0 / model_.rotational_drag(packing_.diameters[i]);
+    inv_inertia_[i] = 1.0 / model_.moment_of_inertia(packing_.diameters[i]);
+  }
+  drive_of_.assign(n_disks_, -1);
+  for (std::size_t k = 0; k < options_.drives.size(); ++k) {
+    const auto d = options_.drives[k].disk;
+    if (d < 0 || static_cast<std::size_t>(d) >= n_disks_ || !options_.drives[k].velocity)
+      throw ConfigError("drive " + std::to_string(k) + " names no valid disk or velocity");
+    drive_of_[d] = static_cast<int>(k);
+  }
+  if (!frictional_)
+    for (auto& c : packing_.contacts) {
+      c.xi = 0.0;
+      c.sliding = false;
+    }
+  velocity_.assign(n_disks_, Vec2{});
+  spin_.assign(n_disks_, 0.0);
+  force_.resize(n_disks_);
+  torque_.resize(n_disks_);
+  vel_.resize(n_disks_);
+  omega_.resize(n_disks_);
+  rebuild_neighbours();
+  normalize_modes();
+}
+
+void DiskSystem::set_velocities(std::vector<Vec2> v, std::vector<double> omega) {
+  if (v.size() != n_disks_ || omega.size() != n_disks_)
+    throw ConfigError("set_velocities: expected one velocity and one spin per disk");
+  velocity_ = std::move(v);
+  spin_ = std::move(omega);
+}
+
+// ------------------------------------------------------------------ layout
+
+void DiskSystem::pack_state(double* y) const {
+  const std::size_t vel = frictional_ ? 3 : 2;
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    double* s = y + i * dof_;
+    s[0] = packing_.positions[i].x;
+    s[1] = packing_.positions[i].y;
+    if (frictional_) s[2] = packing_.angles[i];
+    if (inertial()) {
+      s[vel] = velocity_[i].x;
+      s[vel + 1] = velocity_[i].y;
+      if (frictional_) s[5] = spin_[i];
+    }
+  }
+  if (frictional_)
+    for (std::size_t c = 0; c < contacts().size(); ++c) y[xi_index(c)] = contacts()[c].xi;
+}
+
+void DiskSystem::unpack_state(const double* y) {
+  const std::size_t vel = frictional_ ? 3 : 2;
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    const double* s = y + i * dof_;
+    packing_.positions[i] = packing_.box.wrap({s[0], s[1]});
+    if (frictional_) packing_.angles[i] = s[2];
+    if (inertial()) {
+      velocity_[i] = {s[vel], s[vel + 1]};
+      if (frictional_) spin_[i] = s[5];
+    }
+  }
+  if (frictional_)
+    for (std::size_t c = 0; c < contacts().size(); ++c) packing_.contacts[c].xi = y[xi_index(c)];
+}
+
+// ----------------------------------------------------------------- the ODE
+
+void DiskSystem::compute_forces(const double* y) const {
+  const auto& cs = contacts();
+  geometry_.resize(cs.size());
+  fn_.resize(cs.size());
+  std::fill(force_.begin(), force_.end(), Vec2{});
+  std::fill(torque_.begin(), torque_.end(), 0.0);
+  for_each_contact(
+      packing_.box, packing_.diameters, cs, law_,
+      [&](std::int32_t i) { return position(y, static_cast<std::size_t>(i)); },
+      [&](std::size_t c) { return stretch(y, c); },
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
+          const PairForce& f) {
+        geometry_[c] = g;
+        fn_[c] = f.fn;
+        force_[i] += f.force_i;
+        force_[j] -= f.force_i;
+        torque_[i] += f.torque;
+        torque_[j] += f.torque;
+      });
+}
+
+void DiskSystem::disk_velocities(double t, const double* y) const {
+  const std::size_t vel = frictional_ ? 3 : 2;
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    if (drive_of_[i] >= 0) {
+      const Drive& d = options_.drives[drive_of_[i]];
+      vel_[i] = d.velocity(t);
+      omega_[i] = d.spin ? d.spin(t) : 0.0;
+    } else if (inertial()) {
+      const double* s = y + i * dof_;
+      vel_[i] = {s[vel], s[vel + 1]};
+      omega_[i] = frictional_ ? s[5] : 0.0;
+    } else {
+      vel_[i] = (1.0 / model_.drag) * force_[i];
+      omega_[i] = torque_[i] * inv_rot_drag_[i];
+    }
+  }
+}
+
+void DiskSystem::forces_at(const double* y, std::vector<Vec2>& force,
+                           std::vector<double>& torque) const {
+  compute_forces(y);
+  force = force_;
+  torque = torque_;
+}
+
+void DiskSystem::rhs(double t, const double* y, double* ydot) const {
+  ++rhs_evals_;
+  compute_forces(y);
+  disk_velocities(t, y);
+  const std::size_t vel = frictional_ ? 3 : 2;
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    double* d = ydot + i * dof_;
+    d[0] = vel_[i].x;
+    d[1] = vel_[i].y;
+    if (frictional_) d[2] = omega_[i];
+    if (inertial()) {
+      if (drive_of_[i] >= 0) {  // prescribed motion: the velocity state is unused
+        d[vel] = d[vel + 1] = 0.0;
+        if (frictional_) d[5] = 0.0;
+      } else {
+        const double inv_mass = 1.0 / model_.mass;
+        d[vel] = inv_mass * (force_[i].x - model_.drag * vel_[i].x);
+        d[vel + 1] = inv_mass * (force_[i].y - model_.drag * vel_[i].y);
+        if (frictional_)
+          d[5] = inv_inertia_[i] *
+                 (torque_[i] - model_.rotational_drag(packing_.diameters[i]) * omega_[i]);
+      }
+    }
+  }
+  if (!frictional_) return;
+  const auto& cs = contacts();
+  for (std::size_t c = 0; c < cs.size(); ++c) {
+    const PairGeometry& g = geometry_[c];
+    const std::int32_t i = cs[c].i, j = cs[c].j;
+    double rate;
+    if (cs[c].sliding) {
+      const double s = y[xi_index(c)] >= 0.0 ? 1.0 : -1.0;
+      rate = s * (law_.mu / law_.k_tangential) * normal_force_rate(law_, g, vel_[i], vel_[j]);
+    } else {
+      rate = tangential_slip_rate(g, vel_[i], vel_[j], omega_[i], omega_[j]);
+    }
+    ydot[xi_index(c)] = rate;
+  }
+}
+
+// ------------------------------------------------------------------ events
+
+void DiskSystem::rebuild_neighbours() {
+  const double cutoff = max_diameter_ + options_.skin;
+  cells_.pairs_within(packing_.box, packing_.positions, cutoff, neighbours_);
+  build_positions_ = packing_.positions;
+  rebuild_candidates();
+}
+
+void DiskSystem::rebuild_candidates() {
+  // Both lists are sorted by (i, j): a merge leaves the pairs not in contact.
+  candidates_.clear();
+  const auto& cs = contacts();
+  std::size_t k = 0;
+  for (const auto& p : neighbours_) {
+    while (k < cs.size() && (cs[k].i < p.i || (cs[k].i == p.i && cs[k].j < p.j))) ++k;
+    if (k < cs.size() && cs[k].i == p.i && cs[k].j == p.j) continue;
+    candidates_.push_back(p);
+  }
+  rebuild_roots();
+}
+
+void DiskSystem::rebuild_roots() {
+  const std::size_t nc = contacts().size();
+  root_direction_.clear();
+  root_direction_.insert(root_direction_.end(), candidates_.size(), +1);
+  root_breakage_ = root_direction_.size();
+  root_direction_.insert(root_direction_.end(), nc, -1);
+  root_coulomb_ = root_direction_.size();
+  if (frictional_) root_direction_.insert(root_direction_.end(), nc, -1);
+  root_neighbour_ = root_direction_.size();
+  root_direction_.insert(root_direction_.end(), n_disks_, -1);
+  root_timer_ = root_direction_.size();
+  root_direction_.push_back(-1);
+}
+
+bool DiskSystem::is_held(std::int32_t i, std::int32_t j) const {
+  if (next_release_ > 1e299) return false;  // no hold active anywhere
+  const auto it = history_.find(static_cast<std::int64_t>(i) * n_disks_ + j);
+  return it != history_.end() && it->second.release > -1e299;
+}
+
+void DiskSystem::roots(double t, const double* y, double* g) const {
+  ++root_evals_;
+  // Held pairs get a constant +1: their roots can never cross zero.
+  std::size_t k = 0;
+  for (const auto& p : candidates_) {
+    const double r = norm(packing_.box.separation(position(y, p.i), position(y, p.j)));
+    g[k++] = is_held(p.i, p.j) ? 1.0 : packing_.mean_diameter(p.i, p.j) - r;
+  }
+  compute_forces(y);
+  const auto& cs = contacts();
+  for (std::size_t c = 0; c < cs.size(); ++c)
+    g[root_breakage_ + c] =
+        is_held(cs[c].i, cs[c].j) ? 1.0 : geometry_[c].sigma_ij - geometry_[c].r;
+  if (frictional_) {
+    bool velocities_ready = false;
+    for (std::size_t c = 0; c < cs.size(); ++c) {
+      double value;
+      if (is_held(cs[c].i, cs[c].j)) {
+        value = 1.0;
+      } else if (!cs[c].sliding) {
+        value = coulomb_margin(law_, fn_[c], y[xi_index(c)]);
+      } else {
+        if (!velocities_ready) {
+          disk_velocities(t, y);
+          velocities_ready = true;
+        }
+        const PairGeometry& gc = geometry_[c];
+        const std::int32_t i = cs[c].i, j = cs[c].j;
+        const double s = y[xi_index(c)] >= 0.0 ? 1.0 : -1.0;
+        const double w = tangential_slip_rate(gc, vel_[i], vel_[j], omega_[i], omega_[j]);
+        const double dfn = normal_force_rate(law_, gc, vel_[i], vel_[j]);
+        value = s * w - (law_.mu / law_.k_tangential) * dfn;  // outward slip rate
+      }
+      g[root_coulomb_ + c] = value;
+    }
+  }
+  const double half_skin2 = 0.25 * options_.skin * options_.skin;
+  for (std::size_t i = 0; i < n_disks_; ++i)
+    g[root_neighbour_ + i] =
+        half_skin2 - norm2(packing_.box.separation(position(y, i), build_positions_[i]));
+  g[root_timer_] = next_release_ < 1e299 ? next_release_ - t : 1.0;
+}
+
+bool DiskSystem::note_event(double t, std::int32_t i, std::int32_t j) {
+  PairHistory& h = history_[static_cast<std::int64_t>(i) * n_disks_ + j];
+  if (t - h.window_start > options_.chatter.window) {
+    h.window_start = t;
+    h.events = 0;
+  }
+  if (++h.events <= options_.chatter.max_events) return false;
+  // Chattering: freeze this pair's mode for a hold that doubles each time.
+  h.release = t + options_.chatter.first_hold * std::ldexp(1.0, std::min(h.holds, 60));
+  ++h.holds;
+  h.events = 0;
+  h.window_start = t;
+  next_release_ = std::min(next_release_, h.release);
+  ++counts_.chatter_holds;
+  return true;
+}
+
+void DiskSystem::release_holds(double t) {
+  next_release_ = 1e300;
+  for (auto& [key, h] : history_) {
+    if (h.release <= t) h.release = -1e300;
+    if (h.release > t) next_release_ = std::min(next_release_, h.release);
+  }
+}
+
+EventOutcome DiskSystem::handle_events(double t, const double* y, const int* found) {
+  EventOutcome out;
+  const std::size_t old_size = size();
+  unpack_state(y);
+  compute_forces(y);
+  disk_velocities(t, y);
+
+  auto& cs = packing_.contacts;
+  std::vector<Contact> created;
+  std::vector<bool> remove(cs.size(), false);
+  bool rebuild = false;
+  bool release = false;
+
+  for (std::size_t k = 0; k < candidates_.size(); ++k)
+    if (found[k] != 0) {
+      const auto& p = candidates_[k];
+      ++counts_.creation;
+      ++out.applied;
+      if (note_event(t, p.i, p.j)) continue;  // held: stays out of contact
+      created.push_back(Contact{p.i, p.j, 0.0, false});
+    }
+  for (std::size_t c = 0; c < cs.size(); ++c) {
+    if (found[root_breakage_ + c] != 0) {
+      ++counts_.breakage;
+      ++out.applied;
+      if (!note_event(t, cs[c].i, cs[c].j)) remove[c] = true;
+      continue;
+    }
+    if (frictional_ && found[root_coulomb_ + c] != 0) {
+      ++out.applied;
+      Contact& k = cs[c];
+      const double s = k.xi >= 0.0 ? 1.0 : -1.0;
+      const double cone = law_.mu * std::max(fn_[c], 0.0) / law_.k_tangential;
+      if (!k.sliding) {
+        ++counts_.stick_to_slip;
+        k.sliding = true;
+        k.xi = s * cone;  // onto the cone: the outward rate is then nonzero
+      } else {
+        ++counts_.slip_to_stick;
+        k.sliding = false;
+        k.xi = s * cone * (1.0 - options_.cone_margin);  // strictly inside
+      }
+      note_event(t, k.i, k.j);
+    }
+  }
+  for (std::size_t i = 0; i < n_disks_; ++i)
+    if (found[root_neighbour_ + i] != 0) rebuild = true;
+  if (found[root_timer_] != 0) release = true;
+
+  if (!created.empty() || std::find(remove.begin(), remove.end(), true) != remove.end()) {
+    std::vector<Contact> kept;
+    kept.reserve(cs.size() + created.size());
+    for (std::size_t c = 0; c < cs.size(); ++c)
+      if (!remove[c]) kept.push_back(cs[c]);
+    kept.insert(kept.end(), created.begin(), created.end());
+    std::sort(kept.begin(), kept.end(), [](const Contact& a, const Contact& b) {
+      return a.i != b.i ? a.i < b.i : a.j < b.j;
+    });
+    cs = std::move(kept);
+  }
+  if (release) {
+    release_holds(t);
+    normalize_modes();  // also rebuilds neighbours
+  } else if (rebuild) {
+    ++counts_.neighbour_rebuilds;
+    ++out.applied;
+    rebuild_neighbours();
+  } else {
+    rebuild_candidates();
+  }
+  out.size_changed = size() != old_size;
+  return out;
+}
+
+void DiskSystem::normalize_modes() {
+  // Contacts follow the overlaps (held pairs keep their current state).
+  auto& cs = packing_.contacts;
+  rebuild_neighbours();
+  std::vector<Contact> updated;
+  updated.reserve(cs.size());
+  std::size_t k = 0;
+  for (const auto& p : neighbours_) {
+    while (k < cs.size() && (cs[k].i < p.i || (cs[k].i == p.i && cs[k].j < p.j))) ++k;
+    const bool in_contact = k < cs.size() && cs[k].i == p.i && cs[k].j == p.j;
+    const double r = norm(packing_.box.separation(packing_.positions[p.i], packing_.positions[p.j]));
+    const bool overlapping = r < packing_.mean_diameter(p.i, p.j);
+    const bool keep = is_held(p.i, p.j) ? in_contact : overlapping;
+    if (keep) updated.push_back(in_contact ? cs[k] : Contact{p.i, p.j, 0.0, false});
+  }
+  cs = std::move(updated);
+  if (frictional_) {
+    std::vector<double> y(size());
+    pack_state(y.data());
+    compute_forces(y.data());
+    disk_velocities(0.0, y.data());
+    for (std::size_t c = 0; c < cs.size(); ++c) {
+      Contact& ct = cs[c];
+      if (is_held(ct.i, ct.j)) continue;
+      const double fn = std::max(fn_[c], 0.0);
+      const double cone = law_.mu * fn / law_.k_tangential;
+      const double s = ct.xi >= 0.0 ? 1.0 : -1.0;
+      if (std::fabs(ct.xi) >= cone) {
+        // Outside or on the cone: the paper's reset onto it; slide if moving
+        // outward, otherwise stick just inside.
+        const PairGeometry& g = geometry_[c];
+        const double w = tangential_slip_rate(g, vel_[ct.i], vel_[ct.j], omega_[ct.i], omega_[ct.j]);
+        const double dfn = normal_force_rate(law_, g, vel_[ct.i], vel_[ct.j]);
+        const double outward = s * w - (law_.mu / law_.k_tangential) * dfn;
+        ct.sliding = outward > 0.0;
+        ct.xi = s * cone * (ct.sliding ? 1.0 : 1.0 - options_.cone_margin);
+      } else {
+        ct.sliding = false;
+      }
+    }
+  } else {
+    for (auto& c : cs) {
+      c.xi = 0.0;
+      c.sliding = false;
+    }
+  }
+  rebuild_candidates();
+}
+
+}  // namespace jamode

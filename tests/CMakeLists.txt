@@ -1,0 +1,16 @@
+find_package(Catch2 2.13 REQUIRED CONFIG)
+include(Catch)
+
+# One test executable, files laid out like the modules.
+file(GLOB_RECURSE JAMODE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(jamode_tests ${JAMODE_TEST_SOURCES})
+target_link_libraries(jamode_tests PRIVATE jamode_lib jamode_warnings Catch2::Catch2)
+target_include_directories(jamode_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(jamode_tests PRIVATE
+  JAMODE_BINARY="$<TARGET_FILE:jamode>"
+  JAMODE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+add_dependencies(jamode_tests jamode)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# [slow] tests are left to the validation commands.
+catch_discover_tests(jamode_tests TEST_SPEC "~[slow]")

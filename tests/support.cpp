@@ -1,0 +1,35 @@
+#include "support.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "jamode/core/random.hpp"
+
+namespace jamode::test {
+
+std::string temp_path(const std::string& name) {
+  const std::string path = std::string(JAMODE_TEST_TMP) + "/" + name;
+  std::remove(path.c_str());
+  return path;
+}
+
+Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu, double gamma) {
+  GenerateOptions o;
+  o.n_disks = n_disks;
+  o.phi = phi;
+  o.seed = seed;
+  o.mu = mu;
+  o.gamma = gamma;
+  o.placement = Placement::random;
+  Packing p = generate_packing(o);
+  Random rng(seed ^ 0x5bd1e995u);
+  for (auto& a : p.angles) a = rng.uniform(-M_PI, M_PI);
+  for (auto& c : p.contacts) {
+    const double r = norm(p.box.separation(p.positions[c.i], p.positions[c.j]));
+    const double fn = 1.0 - r / p.mean_diameter(c.i, c.j);
+    c.xi = rng.uniform(-1.0, 1.0) * mu * fn * 3.0;  // |Kt xi| <= mu fn with Kt = 1/3
+  }
+  return p;
+}
+
+}  // namespace jamode::test

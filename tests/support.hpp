@@ -1,0 +1,21 @@
+// Shared helpers for the test suite.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "jamode/packing/generate.hpp"
+
+namespace jamode::test {
+
+/// A fresh path inside the build's test scratch folder (the file is removed
+/// if it exists).
+std::string temp_path(const std::string& name);
+
+/// A small random bidisperse packing with overlaps (placement random), with
+/// random angles and random tangential stretches inside the Coulomb cone, so
+/// that every force term is exercised.
+Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu = 0.5,
+                       double gamma = 0.0);
+
+}  // namespace jamode::test
