@@ -29,13 +29,20 @@ add_library(jamode_lib STATIC
   src/system/force_field.cpp
   src/system/disk_system.cpp
   src/integrate/arkode_integrator.cpp
+  src/integrate/verlet_integrator.cpp
   src/minimize/minimizer.cpp
+  src/integrate/backends.cpp
   src/analysis/measurements.cpp
   src/io/atomic_file.cpp
   src/io/hdf5_handle.cpp
   src/io/packing_file.cpp
   src/draw/svg.cpp
   src/cli/cli.cpp
+  src/cli/cmd_generate.cpp
+  src/cli/cmd_info.cpp
+  src/cli/cmd_draw.cpp
+  src/cli/cmd_relax.cpp
+  src/cli/format.cpp
 )
 target_include_directories(jamode_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -4,7 +4,7 @@ include(Catch)
 # One test executable, files laid out like the modules.
 file(GLOB_RECURSE JAMODE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(jamode_tests ${JAMODE_TEST_SOURCES})
-target_link_libraries(jamode_tests PRIVATE jamode_lib jamode_warnings Catch2::Catch2)
+target_link_libraries(jamode_tests PRIVATE jamode_lib jamode_warnings Catch2::Catch2 hdf5::hdf5)
 target_include_directories(jamode_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(jamode_tests PRIVATE
   JAMODE_BINARY="$<TARGET_FILE:jamode>"

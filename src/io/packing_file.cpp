@@ -271,7 +271,9 @@ class Output {
     throw OutputError(message);
   }
 
-  [[noreturn]] void reject(const std::string& what) const { throw OutputError(path_ + ": " + what); }
+  [[noreturn]] void reject(const std::string& what) const {
+    throw OutputError(path_ + ": " + what);
+  }
 
  private:
   std::string path_;
@@ -328,16 +330,14 @@ void write_dataset(const Output& out, hid_t parent, const std::string& where,
   if (!dataset) out.fail("dataset " + where + "/" + name);
   hsize_t count = 1;
   for (hsize_t d : dims) count *= d;
-  if (count > 0 &&
-      H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+  if (count > 0 && H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     out.fail("dataset " + where + "/" + name);
 }
 
 void write_doubles(const Output& out, hid_t parent, const std::string& where,
                    const std::string& name, const std::vector<double>& values,
                    const std::vector<hsize_t>& dims) {
-  write_dataset(out, parent, where, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims,
-                values.data());
+  write_dataset(out, parent, where, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims, values.data());
 }
 
 std::vector<double> flatten(const std::vector<Vec2>& vectors) {
@@ -357,8 +357,7 @@ void write_root(const Output& out, hid_t file, const FileHeader& header) {
   write_string_attribute(out, file, "/", "command_line", header.command_line);
   for (const auto& u : k_units) write_string_attribute(out, file, "/", u.name, u.value);
 
-  const h5::Group parameters(
-      H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const h5::Group parameters(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   if (!parameters) out.fail("group /parameters");
   for (const auto& [name, value] : header.parameters) {
     if (name.empty()) out.reject("a run parameter has an empty name");
@@ -376,8 +375,8 @@ void write_root(const Output& out, hid_t file, const FileHeader& header) {
   if (!space || !chunking || !row_type ||
       H5Pset_chunk(chunking.get(), 1, &k_summary_chunk_rows) < 0)
     out.fail("dataset /summary");
-  const h5::Dataset summary(H5Dcreate2(file, "summary", row_type.get(), space.get(),
-                                       H5P_DEFAULT, chunking.get(), H5P_DEFAULT));
+  const h5::Dataset summary(H5Dcreate2(file, "summary", row_type.get(), space.get(), H5P_DEFAULT,
+                                       chunking.get(), H5P_DEFAULT));
   if (!summary) out.fail("dataset /summary");
 }
 
@@ -414,8 +413,7 @@ void write_packing_group(const Output& out, hid_t group, const std::string& wher
   write_doubles(out, group, where, "forces", flatten(forces.forces), {n, 2});
   write_doubles(out, group, where, "torques", forces.torques, {n});
   std::vector<std::uint8_t> rattler(m.rattler.begin(), m.rattler.end());
-  write_dataset(out, group, where, "rattler", H5T_STD_U8LE, H5T_NATIVE_UINT8, {n},
-                rattler.data());
+  write_dataset(out, group, where, "rattler", H5T_STD_U8LE, H5T_NATIVE_UINT8, {n}, rattler.data());
   const std::vector<double> stress = {m.stress.xx, m.stress.xy, m.stress.yx, m.stress.yy};
   write_doubles(out, group, where, "stress", stress, {2, 2});
 
@@ -444,8 +442,7 @@ void write_packing_group(const Output& out, hid_t group, const std::string& wher
   write_doubles(out, contacts.get(), cwhere, "mobility", m.mobility, {n_contacts});
 }
 
-SummaryRow summary_row(const std::string& id, const PackingRecord& record,
-                       const Measurements& m) {
+SummaryRow summary_row(const std::string& id, const PackingRecord& record, const Measurements& m) {
   SummaryRow row{};
   copy_text(row.id, sizeof row.id, id);
   row.seed = record.seed;
@@ -483,8 +480,7 @@ void append_summary_row(const Output& out, hid_t summary, const SummaryRow& row)
   const h5::Datatype memory_type = summary_type(false);
   const bool written =
       file_space && memory_space && memory_type &&
-      H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &rows, nullptr, &one, nullptr) >=
-          0 &&
+      H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &rows, nullptr, &one, nullptr) >= 0 &&
       H5Dwrite(summary, memory_type.get(), memory_space.get(), file_space.get(), H5P_DEFAULT,
                &row) >= 0;
   if (!written) {
@@ -497,7 +493,8 @@ void append_summary_row(const Output& out, hid_t summary, const SummaryRow& row)
 
 void check_id(const Output& out, const std::string& id) {
   if (id.empty() || id == "." || id.find('/') != std::string::npos)
-    out.reject("invalid packing id " + quoted(id) + " (it must be non-empty, not '.', without '/')");
+    out.reject("invalid packing id " + quoted(id) +
+               " (it must be non-empty, not '.', without '/')");
   if (id.size() >= k_id_bytes)
     out.reject("packing id " + quoted(id) + " is longer than " + std::to_string(k_id_bytes - 1) +
                " bytes (the /summary id field)");
@@ -527,7 +524,8 @@ void check_extra_names(const Output& out, const std::string& id, const PackingRe
 /// fields), so a user can find the bad value without reading the source.
 class Input {
  public:
-  Input(std::string path, std::string object) : path_(std::move(path)), object_(std::move(object)) {}
+  Input(std::string path, std::string object)
+      : path_(std::move(path)), object_(std::move(object)) {}
 
   [[noreturn]] void fail(const std::string& field, const std::string& problem) const {
     throw InputError(prefix() + field + ": " + problem);
@@ -622,7 +620,8 @@ double read_number_value(const Input& in, hid_t attribute, const std::string& fi
 double read_finite_attribute(const Input& in, hid_t object, const std::string& name) {
   const h5::Attribute attribute = open_attribute(in, object, name);
   const double value = read_number_value(in, attribute.get(), attribute_field(name));
-  if (!std::isfinite(value)) in.fail(attribute_field(name), "is not finite (" + std::to_string(value) + ")");
+  if (!std::isfinite(value))
+    in.fail(attribute_field(name), "is not finite (" + std::to_string(value) + ")");
   return value;
 }
 
@@ -647,8 +646,8 @@ IntegerValue read_integer_attribute(const Input& in, hid_t object, const std::st
     if (H5Aread(attribute.get(), H5T_NATIVE_INT64, &value) < 0)
       in.fail_hdf5(field, "cannot be read");
     v.negative = value < 0;
-    v.magnitude = v.negative ? 0u - static_cast<std::uint64_t>(value)
-                             : static_cast<std::uint64_t>(value);
+    v.magnitude =
+        v.negative ? 0u - static_cast<std::uint64_t>(value) : static_cast<std::uint64_t>(value);
   } else {
     if (H5Aread(attribute.get(), H5T_NATIVE_UINT64, &v.magnitude) < 0)
       in.fail_hdf5(field, "cannot be read");
@@ -687,7 +686,8 @@ std::pair<h5::Dataset, std::vector<hsize_t>> open_dataset(const Input& in, hid_t
     std::ostringstream want;
     want << '[';
     for (std::size_t k = 0; k < expected.size(); ++k)
-      want << (k ? ", " : "") << (expected[k] == k_any ? std::string("any") : std::to_string(expected[k]));
+      want << (k ? ", " : "")
+           << (expected[k] == k_any ? std::string("any") : std::to_string(expected[k]));
     want << ']';
     in.fail(field, "has shape " + shape_text(*dims) + ", expected " + want.str());
   }
@@ -716,8 +716,8 @@ std::vector<double> read_doubles(const Input& in, hid_t group, const std::string
                                  std::vector<hsize_t>* shape = nullptr) {
   auto [dataset, dims] = open_dataset(in, group, name, H5T_FLOAT, expected);
   std::vector<double> values(element_count(dims));
-  if (!values.empty() && H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL,
-                                 H5P_DEFAULT, values.data()) < 0)
+  if (!values.empty() &&
+      H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
     in.fail_hdf5(dataset_field(name), "cannot be read");
   for (std::size_t k = 0; k < values.size(); ++k)
     if (!std::isfinite(values[k]))
@@ -735,8 +735,8 @@ std::vector<std::int64_t> read_integers(const Input& in, hid_t group, const std:
                                         std::vector<hsize_t>* shape = nullptr) {
   auto [dataset, dims] = open_dataset(in, group, name, H5T_INTEGER, expected);
   std::vector<std::int64_t> values(element_count(dims));
-  if (!values.empty() && H5Dread(dataset.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
-                                 H5P_DEFAULT, values.data()) < 0)
+  if (!values.empty() &&
+      H5Dread(dataset.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
     in.fail_hdf5(dataset_field(name), "cannot be read");
   if (shape) *shape = dims;
   return values;
@@ -762,8 +762,9 @@ PackingRecord read_packing(const std::string& path, hid_t group, const std::stri
   const hsize_t n = shape[0];
   const IntegerValue n_attribute = read_integer_attribute(in, group, "N");
   if (n_attribute.negative || n_attribute.magnitude != n)
-    in.fail(attribute_field("N"), "is " + integer_text(n_attribute) + " but dataset 'diameters' has " +
-                                      std::to_string(n) + " entries");
+    in.fail(attribute_field("N"), "is " + integer_text(n_attribute) +
+                                      " but dataset 'diameters' has " + std::to_string(n) +
+                                      " entries");
 
   const std::vector<double> positions = read_doubles(in, group, "positions", {n, 2});
   p.positions.resize(n);
@@ -784,9 +785,9 @@ PackingRecord read_packing(const std::string& path, hid_t group, const std::stri
   p.contacts.resize(n_contacts);
   for (std::size_t c = 0; c < n_contacts; ++c) {
     if (sliding[c] != 0 && sliding[c] != 1)
-      in.fail(dataset_field("contacts/sliding"),
-              "holds " + std::to_string(sliding[c]) + " at [" + std::to_string(c) +
-                  "], expected 0 (sticking) or 1 (sliding)");
+      in.fail(dataset_field("contacts/sliding"), "holds " + std::to_string(sliding[c]) + " at [" +
+                                                     std::to_string(c) +
+                                                     "], expected 0 (sticking) or 1 (sliding)");
     p.contacts[c] = Contact{static_cast<std::int32_t>(pairs[2 * c]),
                             static_cast<std::int32_t>(pairs[2 * c + 1]), xi[c], sliding[c] == 1};
   }

@@ -194,7 +194,7 @@ void DiskSystem::rhs(double t, const double* y, double* ydot) const {
     const std::int32_t i = cs[c].i, j = cs[c].j;
     double rate;
     if (cs[c].sliding) {
-      const double s = y[xi_index(c)] >= 0.0 ? 1.0 : -1.0;
+      const double s = slip_sign_[c];
       rate = s * (law_.mu / law_.k_tangential) * normal_force_rate(law_, g, vel_[i], vel_[j]);
     } else {
       rate = tangential_slip_rate(g, vel_[i], vel_[j], omega_[i], omega_[j]);
@@ -227,6 +227,11 @@ void DiskSystem::rebuild_candidates() {
 
 void DiskSystem::rebuild_roots() {
   const std::size_t nc = contacts().size();
+  // The slip direction is part of the mode: taken from xi when the mode is
+  // set, not from the state during a step, where a stage value of a stretch
+  // near zero (a sliding contact about to open) could flip it.
+  slip_sign_.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) slip_sign_[c] = contacts()[c].xi >= 0.0 ? 1.0 : -1.0;
   root_direction_.clear();
   root_direction_.insert(root_direction_.end(), candidates_.size(), +1);
   root_breakage_ = root_direction_.size();
@@ -273,7 +278,7 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
         }
         const PairGeometry& gc = geometry_[c];
         const std::int32_t i = cs[c].i, j = cs[c].j;
-        const double s = y[xi_index(c)] >= 0.0 ? 1.0 : -1.0;
+        const double s = slip_sign_[c];
         const double w = tangential_slip_rate(gc, vel_[i], vel_[j], omega_[i], omega_[j]);
         const double dfn = normal_force_rate(law_, gc, vel_[i], vel_[j]);
         value = s * w - (law_.mu / law_.k_tangential) * dfn;  // outward slip rate

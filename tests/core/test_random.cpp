@@ -18,7 +18,7 @@ TEST_CASE("xoshiro256** seeded by splitmix64 matches the reference stream", "[co
   CHECK(b.uniform() == 0.9633344930128545);
 }
 
-TEST_CASE("uniform draws lie in [0, 1) and below(n) in [0, n)", "[core]") {
+TEST_CASE("uniform draws lie in the unit interval and below(n) under n", "[core]") {
   Random r(7);
   double sum = 0.0;
   const int n = 100000;

@@ -8,14 +8,7 @@
 // to check its own writer.
 #include <catch2/catch.hpp>
 
-// The test target does not link hdf5::hdf5 itself (jamode_lib links it
-// privately, which carries the library but not its include folder), so fall
-// back to Debian's location of the serial headers.
-#if __has_include(<hdf5.h>)
 #include <hdf5.h>
-#else
-#include <hdf5/serial/hdf5.h>
-#endif
 
 #include <cmath>
 #include <cstdint>
@@ -81,7 +74,9 @@ PackingRecord test_record(std::uint64_t seed, int n_disks = 24, double mu = 0.5,
   r.seed = seed * 1000003u + 0xfedcba9876543210ull;  // exercises all 64 bits
   r.protocol = "compress";
   r.status = "certified";
-  r.scalars = {{"phi_J", 0.8412345678901234}, {"dphi", 1e-300}, {"negative_zero", -0.0},
+  r.scalars = {{"phi_J", 0.8412345678901234},
+               {"dphi", 1e-300},
+               {"negative_zero", -0.0},
                {"not_a_number", std::numeric_limits<double>::quiet_NaN()}};
   r.labels = {{"stop_rule", "strict"}, {"note", "\xCF\x86_J (UTF-8)"}};
   return r;
@@ -135,8 +130,7 @@ std::vector<double> read_dataset(hid_t file, const std::string& name,
   for (hsize_t d : shape) count *= d;
   std::vector<double> values(count);
   if (count > 0)
-    REQUIRE(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >=
-            0);
+    REQUIRE(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0);
   if (dims) *dims = shape;
   return values;
 }
@@ -159,8 +153,7 @@ void replace_dataset(hid_t file, const char* name, hid_t type, std::vector<hsize
                      const void* data) {
   REQUIRE(H5Ldelete(file, name, H5P_DEFAULT) >= 0);
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Id dataset(H5Dcreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-             H5Dclose);
+  Id dataset(H5Dcreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
   REQUIRE(H5Dwrite(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0);
 }
 
@@ -473,8 +466,7 @@ TEST_CASE("bad input files throw InputError naming the problem", "[io]") {
     const std::string path = test::temp_path("io_truncated.h5");
     fs::copy_file(good, path);
     fs::resize_file(path, fs::file_size(good) / 2);
-    CHECK_THAT(input_error([&] { read_packings(path); }),
-               Contains(path) && Contains("truncated"));
+    CHECK_THAT(input_error([&] { read_packings(path); }), Contains(path) && Contains("truncated"));
     CHECK_FALSE(is_jamode_file(path));
   }
   SECTION("text file") {

@@ -30,13 +30,13 @@ namespace jamode {
 
 /// One packing with what is known about how it was made.
 struct PackingRecord {
-  std::string id;                   ///< group name under /packings ("000000", ...)
+  std::string id;  ///< group name under /packings ("000000", ...)
   Packing packing;
   std::uint64_t seed = 0;
   std::string protocol = "generate";
   std::string status = "generated";
-  std::map<std::string, double> scalars;       ///< further numeric attributes
-  std::map<std::string, std::string> labels;   ///< further string attributes
+  std::map<std::string, double> scalars;      ///< further numeric attributes
+  std::map<std::string, std::string> labels;  ///< further string attributes
 };
 
 /// Root-level information of a file. The writer always writes format =

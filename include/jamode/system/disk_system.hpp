@@ -196,6 +196,7 @@ class DiskSystem {
 
   // roots: [creation | breakage | coulomb (frictional) | neighbour | timer]
   std::vector<int> root_direction_;
+  std::vector<double> slip_sign_;  // s of each contact, fixed within a mode
   std::size_t root_breakage_ = 0, root_coulomb_ = 0, root_neighbour_ = 0, root_timer_ = 0;
 
   // chatter bookkeeping, keyed by i * N + j

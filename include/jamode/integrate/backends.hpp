@@ -1,0 +1,30 @@
+// Backends by name: the one place that maps a command-line name to an
+// Integrator, the model it integrates and its options.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "jamode/integrate/arkode_integrator.hpp"
+#include "jamode/minimize/minimizer.hpp"
+#include "jamode/system/disk_system.hpp"
+
+namespace jamode {
+
+struct BackendOptions {
+  std::string name = "arkode-erk";  ///< see backend_names()
+  ArkodeOptions arkode;
+  double verlet_dt = 0.05;          ///< fixed step of the velocity-Verlet reference
+  void validate() const;
+};
+
+/// Names accepted by --integrator.
+std::vector<std::string> backend_names();
+
+/// The model a backend integrates (verlet runs the inertial model).
+Dynamics dynamics_of(const BackendOptions& options);
+
+/// A factory of fresh integrators for `options`.
+IntegratorFactory make_integrator_factory(const BackendOptions& options);
+
+}  // namespace jamode

@@ -1,0 +1,148 @@
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/integrate/backends.hpp"
+#include "jamode/io/atomic_file.hpp"
+#include "jamode/io/packing_file.hpp"
+#include "jamode/minimize/minimizer.hpp"
+
+namespace jamode::cli {
+
+namespace {
+
+struct RelaxArgs {
+  std::string input;
+  std::string out;
+  BackendOptions backend;
+  MinimizerOptions minimizer;
+  std::string stop = "strict";
+  double mu = 0.0;
+  bool mu_given = false;  // otherwise each packing keeps its own
+  bool overwrite = false;
+};
+
+void record_stats(PackingRecord& r, const MinimizeResult& m) {
+  const SolverStats& s = m.stats;
+  r.scalars["solver_steps"] = static_cast<double>(s.steps);
+  r.scalars["solver_failed_steps"] = static_cast<double>(s.failed_steps);
+  r.scalars["solver_rhs_evals"] = static_cast<double>(s.rhs_evals);
+  r.scalars["solver_root_evals"] = static_cast<double>(s.root_evals);
+  r.scalars["solver_jac_evals"] = static_cast<double>(s.jac_evals);
+  r.scalars["solver_lin_setups"] = static_cast<double>(s.lin_setups);
+  r.scalars["solver_lin_solves"] = static_cast<double>(s.lin_solves);
+  r.scalars["solver_restarts"] = static_cast<double>(s.restarts);
+  r.scalars["solver_resizes"] = static_cast<double>(s.resizes);
+  r.scalars["events_creation"] = static_cast<double>(s.events.creation);
+  r.scalars["events_breakage"] = static_cast<double>(s.events.breakage);
+  r.scalars["events_stick_to_slip"] = static_cast<double>(s.events.stick_to_slip);
+  r.scalars["events_slip_to_stick"] = static_cast<double>(s.events.slip_to_stick);
+  r.scalars["events_neighbour_rebuilds"] = static_cast<double>(s.events.neighbour_rebuilds);
+  r.scalars["events_chatter_holds"] = static_cast<double>(s.events.chatter_holds);
+  r.scalars["wall_seconds"] = s.wall_seconds;
+  r.scalars["t_end"] = m.t_end;
+  r.labels["stop_rule"] = to_string(m.rule);
+  r.labels["reason"] = m.reason;
+}
+
+void run_relax(RelaxArgs& a, Context& ctx) {
+  if (a.stop != "strict" && a.stop != "paper")
+    throw ConfigError("--stop must be strict or paper (got " + a.stop + ")");
+  a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
+  a.minimizer.validate();
+  a.backend.validate();
+  if (a.mu_given && !(a.mu >= 0 && std::isfinite(a.mu)))
+    throw ConfigError("--mu must be finite and >= 0 (got " + exact(a.mu) + ")");
+  // Read and check every input before any output exists.
+  std::vector<PackingRecord> inputs = read_packings(a.input);
+  check_output_path(a.out, a.overwrite);
+  if (a.overwrite) std::filesystem::remove(a.out);
+
+  FileHeader header;
+  header.command_line = ctx.command_line;
+  header.parameters["input"] = a.input;
+  header.parameters["integrator"] = a.backend.name;
+  header.parameters["stop"] = a.stop;
+  header.parameters["atol"] = exact(a.backend.arkode.atol);
+  header.parameters["rtol"] = exact(a.backend.arkode.rtol);
+  header.parameters["table"] = a.backend.arkode.table;
+  header.parameters["force_tol"] = exact(a.minimizer.force_tol);
+  // Append mode: each packing is flushed when done, so a killed run keeps
+  // every finished packing.
+  PackingWriter writer(a.out, header, WriteMode::append);
+  const IntegratorFactory factory = make_integrator_factory(a.backend);
+  DiskSystemOptions system_options;
+  system_options.dynamics = dynamics_of(a.backend);
+
+  for (const PackingRecord& in : inputs) {
+    Packing start = in.packing;
+    if (a.mu_given) start.mu = a.mu;
+    const MinimizeResult m =
+        minimize(start, ModelParams{}, system_options, factory, a.minimizer);
+    PackingRecord out;
+    out.id = in.id;
+    out.packing = m.packing;
+    out.seed = in.seed;
+    out.protocol = "relax";
+    out.status = to_string(m.status);
+    out.labels["integrator"] = a.backend.name;
+    out.labels["source_protocol"] = in.protocol;
+    out.labels["source_status"] = in.status;
+    record_stats(out, m);
+    writer.write(out);
+    ctx.out << "packing " << in.id << ": " << out.status << " (" << m.reason << "), U/N "
+            << std::setprecision(6) << m.residuals.energy_per_disk << ", rel. force residual "
+            << m.residuals.rel_force << ", " << m.stats.steps << " steps, "
+            << m.stats.rhs_evals << " RHS, " << m.stats.events.total() << " events, "
+            << m.stats.wall_seconds << " s\n";
+  }
+  writer.commit();
+}
+
+}  // namespace
+
+void add_relax_command(CLI::App& app, Context& ctx) {
+  auto a = std::make_shared<RelaxArgs>();
+  auto* cmd = app.add_subcommand(
+      "relax", "Relax every packing of a file to mechanical stability by following its "
+               "overdamped (or, for verlet, damped inertial) dynamics.");
+  cmd->add_option("--input", a->input, "jamode HDF5 file of packings")->required();
+  cmd->add_option("--out", a->out, "output HDF5 file")->required();
+  cmd->add_option("--integrator", a->backend.name, "backend")
+      ->check(CLI::IsMember(backend_names()))
+      ->capture_default_str();
+  cmd->add_option("--atol", a->backend.arkode.atol,
+                  "absolute tolerance on positions and stretches (angles: 2 atol)")
+      ->capture_default_str();
+  cmd->add_option("--rtol", a->backend.arkode.rtol, "relative tolerance")->capture_default_str();
+  cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
+      ->check(CLI::IsMember(arkode_erk_tables()))
+      ->capture_default_str();
+  cmd->add_option("--dt", a->backend.verlet_dt, "time step (verlet)")->capture_default_str();
+  cmd->add_option("--stop", a->stop,
+                  "stopping rule: strict (relative force and torque balance) or paper "
+                  "(K_max < 1e-20)")
+      ->check(CLI::IsMember({"strict", "paper"}))
+      ->capture_default_str();
+  cmd->add_option("--force-tol", a->minimizer.force_tol,
+                  "strict rule: max |F|/<f_n> and max |tau|/<f_n> below this")
+      ->capture_default_str();
+  auto* mu = cmd->add_option("--mu", a->mu,
+                             "friction coefficient for every packing (default: its own)");
+  cmd->add_option("--max-steps", a->minimizer.max_steps, "step cap per packing")
+      ->capture_default_str();
+  cmd->add_option("--max-wall", a->minimizer.max_wall_seconds,
+                  "wall-time cap per packing in seconds (0: none)")
+      ->capture_default_str();
+  cmd->add_flag("--overwrite", a->overwrite, "replace the output file if it exists");
+  cmd->callback([a, mu, &ctx] {
+    a->mu_given = mu->count() > 0;
+    run_relax(*a, ctx);
+  });
+}
+
+}  // namespace jamode::cli

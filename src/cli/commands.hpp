@@ -1,0 +1,30 @@
+// Commands of the jamode command line, one file each (private to src/cli).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <ostream>
+#include <string>
+
+namespace jamode::cli {
+
+/// What every command needs besides its own options.
+struct Context {
+  std::string command_line;  ///< argv joined, stored in output files
+  std::ostream& out;
+  std::ostream& err;
+};
+
+void add_generate_command(CLI::App& app, Context& context);
+void add_info_command(CLI::App& app, Context& context);
+void add_draw_command(CLI::App& app, Context& context);
+void add_relax_command(CLI::App& app, Context& context);
+
+/// JSON text of a string and of a number (null for non-finite values).
+std::string json_string(const std::string& s);
+std::string json_number(double v);
+
+/// Text of a double that reads back to the same bits.
+std::string exact(double v);
+
+}  // namespace jamode::cli

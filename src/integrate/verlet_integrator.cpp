@@ -1,0 +1,306 @@
+#include "jamode/integrate/verlet_integrator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+#include "jamode/core/error.hpp"
+#include "jamode/system/force_field.hpp"
+
+namespace jamode {
+
+void VerletOptions::validate() const {
+  std::ostringstream msg;
+  if (!(dt > 0 && std::isfinite(dt))) msg << "verlet.dt must be > 0 and finite (got " << dt << ")";
+  else if (!(skin > 0 && std::isfinite(skin)))
+    msg << "verlet.skin must be > 0 and finite (got " << skin << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+VerletIntegrator::VerletIntegrator(const VerletOptions& options) : options_(options) {
+  options_.validate();
+}
+
+void VerletIntegrator::initialize(DiskSystem& system, double t0) {
+  if (!system.inertial())
+    throw ConfigError(
+        "verlet: the system must use the inertial model (DiskSystemOptions::dynamics = "
+        "Dynamics::inertial)");
+  if (!system.options().drives.empty())
+    throw ConfigError("verlet: kinematic drives (DiskSystemOptions::drives) are not supported");
+  if (!std::isfinite(t0)) throw ConfigError("verlet: t0 must be finite");
+
+  // One integration per initialize(): counters start from zero.
+  system_ = &system;
+  t_ = t0;
+  steps_ = 0;
+  force_evals_ = 0;
+  events_ = EventCounts{};
+  wall_ = 0.0;
+
+  const Packing& p = system.packing();
+  const ModelParams& model = system.model();
+  const std::size_t n = p.size();
+  law_ = system.law();
+  frictional_ = system.frictional();
+  mass_ = model.mass;
+  drag_ = model.drag;
+  inertia_.resize(n);
+  rot_drag_.resize(n);
+  half_diameter_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    inertia_[i] = model.moment_of_inertia(p.diameters[i]);
+    rot_drag_[i] = model.rotational_drag(p.diameters[i]);
+    half_diameter_[i] = 0.5 * p.diameters[i];
+  }
+  const auto [small, large] = std::minmax_element(p.diameters.begin(), p.diameters.end());
+  max_step_length_ = 0.5 * *small;  // half a small diameter per step
+  cutoff_ = *large + options_.skin;
+
+  now_.position = p.positions;
+  now_.angle = frictional_ ? p.angles : std::vector<double>(n, 0.0);
+  now_.velocity = system.velocities();
+  now_.spin = frictional_ ? system.spins() : std::vector<double>(n, 0.0);
+  now_.force.assign(n, Vec2{});
+  now_.torque.assign(n, 0.0);
+  now_.contacts = p.contacts;
+  trial_ = now_;
+  midpoint_.assign(n, Vec2{});
+  // Room for a dense contact network, so that growth rarely reallocates.
+  now_.contacts.reserve(3 * n);
+  trial_.contacts.reserve(3 * n);
+  advanced_xi_.reserve(3 * n);
+
+  // Contacts follow the geometry at t0, exactly as after every step: the
+  // existing ones keep their stretch, and the Coulomb reset applies.
+  rebuild_neighbours(now_.position);
+  advanced_xi_.resize(now_.contacts.size());
+  for (std::size_t c = 0; c < now_.contacts.size(); ++c) advanced_xi_[c] = now_.contacts[c].xi;
+  EventCounts ignored;  // the starting mode is not an event
+  find_contacts(ignored);
+  reset_and_compute_forces(trial_, ignored);
+  std::swap(now_, trial_);
+  publish();
+}
+
+void VerletIntegrator::rebuild_neighbours(const std::vector<Vec2>& positions) {
+  cells_.pairs_within(system_->packing().box, positions, cutoff_, neighbours_);
+  build_positions_ = positions;
+}
+
+bool VerletIntegrator::needs_rebuild(const std::vector<Vec2>& positions) const {
+  // A pair absent from the list was >= max diameter + skin apart at the build;
+  // while no disk has moved more than skin/2 it cannot overlap.
+  const Box& box = system_->packing().box;
+  const double limit2 = 0.25 * options_.skin * options_.skin;
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (norm2(box.separation(positions[i], build_positions_[i])) > limit2) return true;
+  return false;
+}
+
+void VerletIntegrator::advance_stretches(double h) {
+  // dxi = h w at the midpoint of the step: half-step velocities and the
+  // geometry at x + (h/2) v', so the update is second order.
+  const Packing& p = system_->packing();
+  advanced_xi_.resize(now_.contacts.size());
+  for_each_contact(
+      p.box, p.diameters, now_.contacts, law_,
+      [&](std::int32_t i) { return midpoint_[static_cast<std::size_t>(i)]; },
+      [](std::size_t) { return 0.0; },  // only the geometry is used
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
+          const PairForce&) {
+        const double w = tangential_slip_rate(g, trial_.velocity[i], trial_.velocity[j],
+                                              trial_.spin[i], trial_.spin[j]);
+        advanced_xi_[c] = now_.contacts[c].xi + h * w;
+      });
+}
+
+void VerletIntegrator::find_contacts(EventCounts& events) {
+  // trial_.contacts := pairs overlapping at trial_.position. Both lists are
+  // sorted by (i, j), so a merge carries each surviving contact's stretch
+  // (advanced_xi_) and sliding flag over; new contacts start at xi = 0.
+  const Packing& p = system_->packing();
+  const std::vector<Contact>& old = now_.contacts;
+  std::vector<Contact>& out = trial_.contacts;
+  out.clear();
+  std::size_t k = 0;
+  for (const CandidatePair& pair : neighbours_) {
+    while (k < old.size() &&
+           (old[k].i < pair.i || (old[k].i == pair.i && old[k].j < pair.j))) {
+      ++events.breakage;  // not even a neighbour any more
+      ++k;
+    }
+    const bool existed = k < old.size() && old[k].i == pair.i && old[k].j == pair.j;
+    const double r =
+        norm(p.box.separation(trial_.position[pair.i], trial_.position[pair.j]));
+    if (r < p.mean_diameter(pair.i, pair.j)) {
+      if (existed) {
+        out.push_back(Contact{pair.i, pair.j, frictional_ ? advanced_xi_[k] : 0.0,
+                              old[k].sliding});
+      } else {
+        ++events.creation;
+        out.push_back(Contact{pair.i, pair.j, 0.0, false});
+      }
+    } else if (existed) {
+      ++events.breakage;
+    }
+    if (existed) ++k;
+  }
+  events.breakage += static_cast<std::int64_t>(old.size() - k);
+}
+
+void VerletIntegrator::reset_and_compute_forces(State& s, EventCounts& events) {
+  // The Coulomb reset needs f_n at the new positions, which this pass forms
+  // anyway; it is part of the step (the paper's rule), done once per step by
+  // the integrator itself, so no force evaluation elsewhere changes xi.
+  const Packing& p = system_->packing();
+  std::fill(s.force.begin(), s.force.end(), Vec2{});
+  std::fill(s.torque.begin(), s.torque.end(), 0.0);
+  for_each_contact(
+      p.box, p.diameters, s.contacts, law_,
+      [&](std::int32_t i) { return s.position[static_cast<std::size_t>(i)]; },
+      [&](std::size_t c) { return s.contacts[c].xi; },
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
+          const PairForce& unprojected) {
+        PairForce f = unprojected;
+        if (frictional_) {
+          Contact& contact = s.contacts[c];
+          const bool slide = law_.k_tangential * std::fabs(contact.xi) > law_.mu * f.fn;
+          if (slide) {
+            contact.xi = std::copysign(law_.mu * f.fn / law_.k_tangential, contact.xi);
+            f = pair_force(law_, g, contact.xi);
+          }
+          if (slide && !contact.sliding) ++events.stick_to_slip;
+          if (!slide && contact.sliding) ++events.slip_to_stick;
+          contact.sliding = slide;
+        }
+        s.force[i] += f.force_i;
+        s.force[j] -= f.force_i;
+        s.torque[i] += f.torque;
+        s.torque[j] += f.torque;
+      });
+  ++force_evals_;
+}
+
+std::int64_t VerletIntegrator::runaway_disk(const State& s) const {
+  // Written so that NaN fails the test.
+  const double max_speed = max_step_length_ / options_.dt;
+  for (std::size_t i = 0; i < s.velocity.size(); ++i) {
+    const double speed = norm(s.velocity[i]);
+    const double rim_speed = std::fabs(s.spin[i]) * half_diameter_[i];
+    if (!(speed <= max_speed) || !(rim_speed <= max_speed)) return static_cast<std::int64_t>(i);
+  }
+  return -1;
+}
+
+void VerletIntegrator::diverged(std::int64_t disk, const char* where, double h) {
+  const std::size_t i = static_cast<std::size_t>(disk);
+  std::ostringstream msg;
+  msg.precision(6);
+  msg << name() << ": diverged in step " << steps_ + 1 << " at t = " << t_ << " (dt = "
+      << options_.dt;
+  if (h != options_.dt) msg << ", this step " << h;
+  msg << ") after the " << where << ": disk " << disk << " has |v| = " << norm(trial_.velocity[i])
+      << ", |omega| sigma/2 = " << std::fabs(trial_.spin[i]) * half_diameter_[i]
+      << "; a finite step must keep both below " << max_step_length_
+      << " sigma_s / dt, so dt is far beyond the stability limit. The packing holds the state "
+         "at t = "
+      << t_;
+  throw IntegrationError(msg.str());
+}
+
+void VerletIntegrator::step(double h) {
+  const Box& box = system_->packing().box;
+  const std::size_t n = now_.position.size();
+  const double kick = 0.5 * h / mass_;
+
+  // Half kick with the drag explicit, then drift.
+  for (std::size_t i = 0; i < n; ++i) {
+    trial_.velocity[i] = now_.velocity[i] + kick * (now_.force[i] - drag_ * now_.velocity[i]);
+    const double spin_kick = 0.5 * h / inertia_[i];
+    trial_.spin[i] =
+        frictional_ ? now_.spin[i] + spin_kick * (now_.torque[i] - rot_drag_[i] * now_.spin[i])
+                    : 0.0;
+  }
+  // Checked before anything uses the new positions (the cell list would
+  // not survive a NaN).
+  if (const std::int64_t bad = runaway_disk(trial_); bad >= 0) diverged(bad, "half kick", h);
+  for (std::size_t i = 0; i < n; ++i) {
+    midpoint_[i] = now_.position[i] + (0.5 * h) * trial_.velocity[i];
+    trial_.position[i] = box.wrap(now_.position[i] + h * trial_.velocity[i]);
+    trial_.angle[i] = now_.angle[i] + h * trial_.spin[i];
+  }
+  if (frictional_) advance_stretches(h);
+
+  EventCounts events;
+  const bool rebuilt = needs_rebuild(trial_.position);
+  if (rebuilt) {
+    rebuild_neighbours(trial_.position);
+    ++events.neighbour_rebuilds;
+  }
+  find_contacts(events);
+  reset_and_compute_forces(trial_, events);
+
+  // Half kick with the drag implicit.
+  const double damp = 1.0 / (1.0 + kick * drag_);
+  for (std::size_t i = 0; i < n; ++i) {
+    trial_.velocity[i] = damp * (trial_.velocity[i] + kick * trial_.force[i]);
+    if (frictional_) {
+      const double spin_kick = 0.5 * h / inertia_[i];
+      trial_.spin[i] =
+          (trial_.spin[i] + spin_kick * trial_.torque[i]) / (1.0 + spin_kick * rot_drag_[i]);
+    }
+  }
+  if (const std::int64_t bad = runaway_disk(trial_); bad >= 0) {
+    if (rebuilt) rebuild_neighbours(now_.position);  // back to the accepted state
+    diverged(bad, "force update", h);
+  }
+
+  std::swap(now_, trial_);
+  events_ += events;
+  ++steps_;
+}
+
+void VerletIntegrator::publish() {
+  Packing& p = system_->mutable_packing();
+  std::copy(now_.position.begin(), now_.position.end(), p.positions.begin());
+  if (frictional_) std::copy(now_.angle.begin(), now_.angle.end(), p.angles.begin());
+  p.contacts = now_.contacts;  // copy assignment reuses the capacity
+  // set_velocities takes its vectors by value: two N-element copies per step,
+  // the only allocation left in a step (an in-place setter would remove it).
+  system_->set_velocities(now_.velocity, now_.spin);
+}
+
+AdvanceResult VerletIntegrator::advance(double t_limit) {
+  struct Timer {
+    double& total;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    ~Timer() {
+      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+  } timer{wall_};
+
+  if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
+  if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
+  // Land on t_limit instead of leaving a sliver of a step after it.
+  const double remaining = t_limit - t_;
+  const bool last = remaining <= options_.dt * (1.0 + 1e-9);
+  const double h = last ? remaining : options_.dt;
+  step(h);
+  t_ = last ? t_limit : t_ + h;
+  publish();
+  return {last ? AdvanceStatus::limit : AdvanceStatus::step, t_};
+}
+
+SolverStats VerletIntegrator::stats() const {
+  SolverStats s;
+  s.steps = steps_;
+  s.rhs_evals = force_evals_;
+  s.events = events_;
+  s.wall_seconds = wall_;
+  return s;
+}
+
+}  // namespace jamode
