@@ -2,6 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 project(jamode VERSION 0.1.0 LANGUAGES C CXX)
 
 option(JAMODE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(JAMODE_BUILD_VALIDATE "Build the validation and benchmark programs" ON)
 option(JAMODE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -28,11 +29,13 @@ add_library(jamode_lib STATIC
   src/packing/generate.cpp
   src/system/force_field.cpp
   src/system/disk_system.cpp
+  src/system/jacobian.cpp
   src/integrate/arkode_integrator.cpp
   src/integrate/verlet_integrator.cpp
   src/minimize/minimizer.cpp
   src/integrate/backends.cpp
   src/analysis/measurements.cpp
+  src/analysis/compare.cpp
   src/io/atomic_file.cpp
   src/io/hdf5_handle.cpp
   src/io/packing_file.cpp
@@ -58,6 +61,10 @@ endif()
 
 add_executable(jamode src/cli/main.cpp)
 target_link_libraries(jamode PRIVATE jamode_lib jamode_warnings)
+
+if(JAMODE_BUILD_VALIDATE)
+  add_subdirectory(validate)
+endif()
 
 if(JAMODE_BUILD_TESTS)
   enable_testing()

@@ -21,6 +21,7 @@ struct RelaxArgs {
   BackendOptions backend;
   MinimizerOptions minimizer;
   std::string stop = "strict";
+  ModelParams model;
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
   bool overwrite = false;
@@ -55,6 +56,8 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
   a.backend.validate();
+  if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
+    throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
   if (a.mu_given && !(a.mu >= 0 && std::isfinite(a.mu)))
     throw ConfigError("--mu must be finite and >= 0 (got " + exact(a.mu) + ")");
   // Read and check every input before any output exists.
@@ -75,14 +78,13 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   // every finished packing.
   PackingWriter writer(a.out, header, WriteMode::append);
   const IntegratorFactory factory = make_integrator_factory(a.backend);
-  DiskSystemOptions system_options;
-  system_options.dynamics = dynamics_of(a.backend);
+  const DiskSystemOptions system_options = system_options_for(a.backend);
 
   for (const PackingRecord& in : inputs) {
     Packing start = in.packing;
     if (a.mu_given) start.mu = a.mu;
     const MinimizeResult m =
-        minimize(start, ModelParams{}, system_options, factory, a.minimizer);
+        minimize(start, a.model, system_options, factory, a.minimizer);
     PackingRecord out;
     out.id = in.id;
     out.packing = m.packing;
@@ -93,7 +95,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
     out.labels["source_protocol"] = in.protocol;
     out.labels["source_status"] = in.status;
     record_stats(out, m);
-    writer.write(out);
+    writer.write(out, a.model);
     ctx.out << "packing " << in.id << ": " << out.status << " (" << m.reason << "), U/N "
             << std::setprecision(6) << m.residuals.energy_per_disk << ", rel. force residual "
             << m.residuals.rel_force << ", " << m.stats.steps << " steps, "
@@ -122,7 +124,10 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
       ->check(CLI::IsMember(arkode_erk_tables()))
       ->capture_default_str();
-  cmd->add_option("--dt", a->backend.verlet_dt, "time step (verlet)")->capture_default_str();
+  cmd->add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str();
+  cmd->add_option("--mass", a->model.mass,
+                  "disk mass m of the inertial model (verlet; the overdamped model is m -> 0)")
+      ->capture_default_str();
   cmd->add_option("--stop", a->stop,
                   "stopping rule: strict (relative force and torque balance) or paper "
                   "(K_max < 1e-20)")

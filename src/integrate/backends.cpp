@@ -1,13 +1,12 @@
 #include "jamode/integrate/backends.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 #include "jamode/core/error.hpp"
 
 namespace jamode {
 
-std::vector<std::string> backend_names() { return {"arkode-erk"}; }
+std::vector<std::string> backend_names() { return {"arkode-erk", "verlet"}; }
 
 void BackendOptions::validate() const {
   const auto names = backend_names();
@@ -17,16 +16,27 @@ void BackendOptions::validate() const {
     throw ConfigError("integrator '" + name + "' is not one of: " + list);
   }
   arkode.validate();
-  if (!(verlet_dt > 0 && std::isfinite(verlet_dt)))
-    throw ConfigError("verlet dt must be > 0 (got " + std::to_string(verlet_dt) + ")");
+  verlet.validate();
 }
 
 Dynamics dynamics_of(const BackendOptions& options) {
   return options.name == "verlet" ? Dynamics::inertial : Dynamics::overdamped;
 }
 
+DiskSystemOptions system_options_for(const BackendOptions& options, DiskSystemOptions base) {
+  base.dynamics = dynamics_of(options);
+  base.stretch_margin = options.name == "verlet" ? 0.0 : 10.0 * options.arkode.atol;
+  return base;
+}
+
 IntegratorFactory make_integrator_factory(const BackendOptions& options) {
   options.validate();
+  if (options.name == "verlet") {
+    const VerletOptions verlet = options.verlet;
+    return [verlet]() -> std::unique_ptr<Integrator> {
+      return std::make_unique<VerletIntegrator>(verlet);
+    };
+  }
   const ArkodeOptions arkode = options.arkode;
   return [arkode]() -> std::unique_ptr<Integrator> {
     return std::make_unique<ArkodeIntegrator>(arkode);

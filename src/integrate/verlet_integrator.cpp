@@ -13,7 +13,8 @@ namespace jamode {
 
 void VerletOptions::validate() const {
   std::ostringstream msg;
-  if (!(dt > 0 && std::isfinite(dt))) msg << "verlet.dt must be > 0 and finite (got " << dt << ")";
+  if (!(dt > 0 && std::isfinite(dt)))
+    msg << "verlet.dt must be > 0 and finite (got " << dt << ")";
   else if (!(skin > 0 && std::isfinite(skin)))
     msg << "verlet.skin must be > 0 and finite (got " << skin << ")";
   if (!msg.str().empty()) throw ConfigError(msg.str());
@@ -72,6 +73,7 @@ void VerletIntegrator::initialize(DiskSystem& system, double t0) {
   now_.contacts.reserve(3 * n);
   trial_.contacts.reserve(3 * n);
   advanced_xi_.reserve(3 * n);
+  system.mutable_packing().contacts.reserve(3 * n);  // publish() copies into it
 
   // Contacts follow the geometry at t0, exactly as after every step: the
   // existing ones keep their stretch, and the Coulomb reset applies.
@@ -109,8 +111,7 @@ void VerletIntegrator::advance_stretches(double h) {
       p.box, p.diameters, now_.contacts, law_,
       [&](std::int32_t i) { return midpoint_[static_cast<std::size_t>(i)]; },
       [](std::size_t) { return 0.0; },  // only the geometry is used
-      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
-          const PairForce&) {
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g, const PairForce&) {
         const double w = tangential_slip_rate(g, trial_.velocity[i], trial_.velocity[j],
                                               trial_.spin[i], trial_.spin[j]);
         advanced_xi_[c] = now_.contacts[c].xi + h * w;
@@ -127,18 +128,15 @@ void VerletIntegrator::find_contacts(EventCounts& events) {
   out.clear();
   std::size_t k = 0;
   for (const CandidatePair& pair : neighbours_) {
-    while (k < old.size() &&
-           (old[k].i < pair.i || (old[k].i == pair.i && old[k].j < pair.j))) {
+    while (k < old.size() && (old[k].i < pair.i || (old[k].i == pair.i && old[k].j < pair.j))) {
       ++events.breakage;  // not even a neighbour any more
       ++k;
     }
     const bool existed = k < old.size() && old[k].i == pair.i && old[k].j == pair.j;
-    const double r =
-        norm(p.box.separation(trial_.position[pair.i], trial_.position[pair.j]));
+    const double r = norm(p.box.separation(trial_.position[pair.i], trial_.position[pair.j]));
     if (r < p.mean_diameter(pair.i, pair.j)) {
       if (existed) {
-        out.push_back(Contact{pair.i, pair.j, frictional_ ? advanced_xi_[k] : 0.0,
-                              old[k].sliding});
+        out.push_back(Contact{pair.i, pair.j, frictional_ ? advanced_xi_[k] : 0.0, old[k].sliding});
       } else {
         ++events.creation;
         out.push_back(Contact{pair.i, pair.j, 0.0, false});
@@ -199,8 +197,8 @@ void VerletIntegrator::diverged(std::int64_t disk, const char* where, double h) 
   const std::size_t i = static_cast<std::size_t>(disk);
   std::ostringstream msg;
   msg.precision(6);
-  msg << name() << ": diverged in step " << steps_ + 1 << " at t = " << t_ << " (dt = "
-      << options_.dt;
+  msg << name() << ": diverged in step " << steps_ + 1 << " at t = " << t_
+      << " (dt = " << options_.dt;
   if (h != options_.dt) msg << ", this step " << h;
   msg << ") after the " << where << ": disk " << disk << " has |v| = " << norm(trial_.velocity[i])
       << ", |omega| sigma/2 = " << std::fabs(trial_.spin[i]) * half_diameter_[i]
@@ -220,9 +218,9 @@ void VerletIntegrator::step(double h) {
   for (std::size_t i = 0; i < n; ++i) {
     trial_.velocity[i] = now_.velocity[i] + kick * (now_.force[i] - drag_ * now_.velocity[i]);
     const double spin_kick = 0.5 * h / inertia_[i];
-    trial_.spin[i] =
-        frictional_ ? now_.spin[i] + spin_kick * (now_.torque[i] - rot_drag_[i] * now_.spin[i])
-                    : 0.0;
+    trial_.spin[i] = frictional_
+                         ? now_.spin[i] + spin_kick * (now_.torque[i] - rot_drag_[i] * now_.spin[i])
+                         : 0.0;
   }
   // Checked before anything uses the new positions (the cell list would
   // not survive a NaN).
@@ -268,8 +266,6 @@ void VerletIntegrator::publish() {
   std::copy(now_.position.begin(), now_.position.end(), p.positions.begin());
   if (frictional_) std::copy(now_.angle.begin(), now_.angle.end(), p.angles.begin());
   p.contacts = now_.contacts;  // copy assignment reuses the capacity
-  // set_velocities takes its vectors by value: two N-element copies per step,
-  // the only allocation left in a step (an in-place setter would remove it).
   system_->set_velocities(now_.velocity, now_.spin);
 }
 

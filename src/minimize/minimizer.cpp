@@ -1,5 +1,6 @@
 #include "jamode/minimize/minimizer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -69,12 +70,37 @@ namespace {
 
 bool rule_holds(const Residuals& r, const MinimizerOptions& o, bool inertial) {
   if (o.rule == StopRule::paper) return r.max_kinetic < o.kinetic_tol;
+  // Without a load-bearing backbone (every disk a rattler) the relative
+  // residuals are 0/0, reported as 0, and the rule would hold vacuously while
+  // the disks still move: frictionless random starts were returned as
+  // "converged" at U/N ~ 0.05 after t ~ 0.5 (tests/integrate/test_engine_relax.cpp).
+  // Keep relaxing until a backbone forms or U/N falls below energy_floor.
+  if (!(r.mean_normal_force > 0.0)) return false;
   // Strict: balanced to force_tol relative to the mean contact force; in the
   // inertial model the disks must also have come to rest on that scale.
   const bool balanced = r.rel_force < o.force_tol && r.rel_torque < o.force_tol;
   if (!inertial) return balanced;
   const double v_scale = o.force_tol * r.mean_normal_force;
   return balanced && r.max_kinetic < 0.5 * v_scale * v_scale;
+}
+
+/// Puts every sliding contact exactly on its cone, xi = s mu f_n / Kt. The
+/// dynamics keeps a sliding xi on the cone only through its ODE, and the cone
+/// is a nonlinear function of the positions, so the state drifts off it by
+/// the integration error (relative 1e-6 seen on contacts with f_n ~ 1e-8,
+/// outside the cone as often as inside). The correction is of the order of
+/// atol and restores what SPEC 5 and 7 require of a result: Coulomb on every
+/// contact, sliding contacts exactly on the cone.
+void project_sliding_onto_cones(DiskSystem& system) {
+  Packing& p = system.mutable_packing();
+  const ContactLaw& law = system.law();
+  for (Contact& k : p.contacts) {
+    if (!k.sliding) continue;
+    const PairGeometry g = pair_geometry(p.box.separation(p.positions[k.i], p.positions[k.j]),
+                                         p.mean_diameter(k.i, k.j));
+    const double fn = std::max(pair_force(law, g, 0.0).fn, 0.0);
+    k.xi = (k.xi >= 0.0 ? 1.0 : -1.0) * law.mu * fn / law.k_tangential;
+  }
 }
 
 }  // namespace
@@ -90,6 +116,7 @@ MinimizeResult minimize(const Packing& packing, const ModelParams& model,
   DiskSystem system(packing, model, system_options);
   std::unique_ptr<Integrator> integrator = make_integrator();
   auto finish = [&](MinimizeStatus status, std::string reason) {
+    project_sliding_onto_cones(system);
     result.status = status;
     result.reason = std::move(reason);
     result.packing = system.packing();
@@ -104,7 +131,9 @@ MinimizeResult minimize(const Packing& packing, const ModelParams& model,
       const Residuals r = residuals_of(system);
       if (r.energy_per_disk < options.energy_floor)
         return finish(MinimizeStatus::unjammed, "U/N below energy_floor");
-      if (rule_holds(r, options, system.inertial()))
+      // A disk system released at rest has K = 0: the inertial model is judged
+      // only once it has moved.
+      if ((step > 0 || !system.inertial()) && rule_holds(r, options, system.inertial()))
         return finish(MinimizeStatus::converged, std::string(to_string(options.rule)) + " rule");
       if (step >= options.max_steps) {
         std::ostringstream why;

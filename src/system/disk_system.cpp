@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "jamode/core/error.hpp"
@@ -23,6 +24,9 @@ void DiskSystemOptions::validate() const {
   if (!(cone_margin >= 0 && cone_margin < 1e-3))
     throw ConfigError("cone_margin must lie in [0, 1e-3) (got " + std::to_string(cone_margin) +
                       ")");
+  if (!(stretch_margin >= 0 && stretch_margin < 1e-3))
+    throw ConfigError("stretch_margin must lie in [0, 1e-3) (got " +
+                      std::to_string(stretch_margin) + ")");
   chatter.validate();
 }
 
@@ -74,11 +78,11 @@ DiskSystem::DiskSystem(Packing packing, const ModelParams& model,
   normalize_modes();
 }
 
-void DiskSystem::set_velocities(std::vector<Vec2> v, std::vector<double> omega) {
+void DiskSystem::set_velocities(const std::vector<Vec2>& v, const std::vector<double>& omega) {
   if (v.size() != n_disks_ || omega.size() != n_disks_)
     throw ConfigError("set_velocities: expected one velocity and one spin per disk");
-  velocity_ = std::move(v);
-  spin_ = std::move(omega);
+  std::copy(v.begin(), v.end(), velocity_.begin());
+  std::copy(omega.begin(), omega.end(), spin_.begin());
 }
 
 // ------------------------------------------------------------------ layout
@@ -291,6 +295,21 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
     g[root_neighbour_ + i] =
         half_skin2 - norm2(packing_.box.separation(position(y, i), build_positions_[i]));
   g[root_timer_] = next_release_ < 1e299 ? next_release_ - t : 1.0;
+  // Ties go to the current mode. Every armed root is positive while its mode
+  // is valid (direction -1), except creation (sigma_ij - r, direction +1,
+  // negative while apart), so an exact 0 becomes a tiny value of sign
+  // -direction. A state exactly on a switching surface happens after events:
+  // SUNDIALS reports a root at the end of its bracket where g may be exactly
+  // 0, so a new contact can start with sigma_ij - r = 0 and f_n = 0, making
+  // its breakage and Coulomb roots both 0. SUNDIALS deactivates a root that
+  // is 0 at a restart (re-arming it only after it has left 0, possibly on the
+  // wrong side: xi then grew outside the cone unseen), and fails with "Root
+  // found at and very near t" (ARK_ILL_INPUT) if it is still 0 a tiny step
+  // later (tests/integrate/test_engine_relax.cpp). 1e-100 is far below any
+  // physical g yet its products with them stay clear of underflow
+  // (SUNDIALS.md 4).
+  for (std::size_t r = 0; r < root_direction_.size(); ++r)
+    if (g[r] == 0.0) g[r] = -root_direction_[r] * 1e-100;
 }
 
 bool DiskSystem::note_event(double t, std::int32_t i, std::int32_t j) {
@@ -331,13 +350,37 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
   bool rebuild = false;
   bool release = false;
 
+  // A new contact starts at the apex of its cone (f_n = 0, xi = 0). It sticks
+  // only if the cone opens at least as fast as the spring stretches,
+  // mu df_n/dt >= Kt |w|; otherwise it slides from the start, in the
+  // direction s = sign(w), with xi = s mu f_n / Kt (kept nonzero so that xi
+  // carries s even when f_n rounds to 0). Created sticking regardless, such
+  // a contact leaves the cone at once: a zero-length stick phase and one
+  // more event and restart (about 15 per 32-disk relaxation, seen in
+  // tests/integrate/test_engine_relax.cpp).
+  auto new_contact = [&](std::int32_t i, std::int32_t j) {
+    Contact c{i, j, 0.0, false};
+    if (!frictional_) return c;
+    const PairGeometry g = pair_geometry(packing_.box.separation(position(y, i), position(y, j)),
+                                         packing_.mean_diameter(i, j));
+    const double w = tangential_slip_rate(g, vel_[i], vel_[j], omega_[i], omega_[j]);
+    const double s = w >= 0.0 ? 1.0 : -1.0;
+    const double dfn = normal_force_rate(law_, g, vel_[i], vel_[j]);
+    if (s * w - (law_.mu / law_.k_tangential) * dfn > 0.0) {
+      const double cone = law_.mu * std::max(pair_force(law_, g, 0.0).fn, 0.0) / law_.k_tangential;
+      c.sliding = true;
+      c.xi = s * std::max(cone, std::numeric_limits<double>::min());
+    }
+    return c;
+  };
+
   for (std::size_t k = 0; k < candidates_.size(); ++k)
     if (found[k] != 0) {
       const auto& p = candidates_[k];
       ++counts_.creation;
       ++out.applied;
       if (note_event(t, p.i, p.j)) continue;  // held: stays out of contact
-      created.push_back(Contact{p.i, p.j, 0.0, false});
+      created.push_back(new_contact(p.i, p.j));
     }
   for (std::size_t c = 0; c < cs.size(); ++c) {
     if (found[root_breakage_ + c] != 0) {
@@ -358,7 +401,7 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
       } else {
         ++counts_.slip_to_stick;
         k.sliding = false;
-        k.xi = s * cone * (1.0 - options_.cone_margin);  // strictly inside
+        k.xi = s * inside_cone(cone);  // strictly inside
       }
       note_event(t, k.i, k.j);
     }
@@ -427,7 +470,7 @@ void DiskSystem::normalize_modes() {
         const double dfn = normal_force_rate(law_, g, vel_[ct.i], vel_[ct.j]);
         const double outward = s * w - (law_.mu / law_.k_tangential) * dfn;
         ct.sliding = outward > 0.0;
-        ct.xi = s * cone * (ct.sliding ? 1.0 : 1.0 - options_.cone_margin);
+        ct.xi = s * (ct.sliding ? cone : inside_cone(cone));
       } else {
         ct.sliding = false;
       }

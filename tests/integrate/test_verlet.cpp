@@ -4,18 +4,17 @@
 // a moving disk), a frictional packing relaxed to the strict rule, divergence
 // reported as an error with the last finite state kept, and bad options.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "support.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/core/error.hpp"
 #include "jamode/integrate/verlet_integrator.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/force_field.hpp"
+#include "support.hpp"
 
 using namespace jamode;
 using Catch::Matchers::Contains;
@@ -112,8 +111,7 @@ TEST_CASE("verlet: a released overlapping pair follows the damped oscillator to 
   CHECK_THAT(order, WithinAbs(2.0, 0.3));
 }
 
-TEST_CASE("verlet: a separating pair drops its contact and counts one breakage",
-          "[integrate]") {
+TEST_CASE("verlet: a separating pair drops its contact and counts one breakage", "[integrate]") {
   const double mu = GENERATE(0.0, 0.5);
   DiskSystem system(pair_scene(0.9, mu), ModelParams{}, inertial_options());
   REQUIRE(system.contacts().size() == 1);
@@ -162,6 +160,53 @@ TEST_CASE("verlet: a tangentially driven pair slides on the Coulomb cone", "[int
   CHECK(verlet.stats().events.stick_to_slip >= 1);
 }
 
+TEST_CASE("verlet: a pair across the Lees-Edwards boundary moves as it does inside the box",
+          "[integrate]") {
+  // The same pair (d = r_0 - r_1 = (0, 0.9), sliding past each other in x and
+  // drifting together in y) once in the middle of the box and once straddling
+  // the top/bottom boundary, which the drift makes them cross (both ways).
+  const double gamma = GENERATE(0.3, -0.7);
+  const double drift = GENERATE(1.0, -1.0);  // moves the pair by ~0.86 by t = 2
+  const double L = 10.0;
+  auto scene = [&](Vec2 r1) {
+    Packing p;
+    p.diameters = {1.0, 1.0};
+    p.box = Box{L, gamma};
+    p.positions = {p.box.wrap(r1 + Vec2{0.0, 0.9}), p.box.wrap(r1)};
+    p.angles = {0.0, 0.0};
+    p.mu = 0.5;
+    sync_contacts(p);
+    return p;
+  };
+  DiskSystem inside(scene({5.0, 4.55}), ModelParams{}, inertial_options());
+  DiskSystem across(scene({2.0, L - 0.45}), ModelParams{}, inertial_options());
+  REQUIRE(across.contacts().size() == 1);
+  for (DiskSystem* s : {&inside, &across})
+    s->set_velocities({{0.3, drift}, {-0.3, drift}}, {0.0, 0.0});
+  VerletIntegrator a(VerletOptions{0.01, 0.3}), b(VerletOptions{0.01, 0.3});
+  a.initialize(inside, 0.0);
+  b.initialize(across, 0.0);
+  bool crossed = false;
+  while (a.advance(2.0).status != AdvanceStatus::limit) {
+    b.advance(2.0);
+    const Packing& p = inside.packing();
+    const Packing& q = across.packing();
+    crossed = crossed || (q.positions[0].y > 0.5 * L) == (q.positions[1].y > 0.5 * L);
+    const Vec2 dp = p.box.separation(p.positions[0], p.positions[1]);
+    const Vec2 dq = q.box.separation(q.positions[0], q.positions[1]);
+    // Positions of order L = 10 carry rounding ~ 1e-15 per step: 1e-12 over 200 steps.
+    REQUIRE_THAT(dq.x, WithinAbs(dp.x, 1e-12));
+    REQUIRE_THAT(dq.y, WithinAbs(dp.y, 1e-12));
+    REQUIRE(q.contacts.size() == p.contacts.size());
+    for (std::size_t c = 0; c < p.contacts.size(); ++c) {
+      REQUIRE_THAT(q.contacts[c].xi, WithinAbs(p.contacts[c].xi, 1e-12));
+      REQUIRE(q.contacts[c].sliding == p.contacts[c].sliding);
+    }
+  }
+  CHECK(crossed);  // the pair ended up on one side: the boundary was crossed
+  CHECK(a.stats().events.stick_to_slip >= 1);  // and the contact slid on the way
+}
+
 TEST_CASE("verlet: a launched disk makes contact at the predicted time", "[integrate]") {
   // Disk 0 leaves x = 2 with speed 3 under drag only: x(t) = 2 + 3 (1 - e^{-t}).
   // It touches disk 1 at x = 5 when x = 4, at t* = ln 3, after moving 2
@@ -194,7 +239,7 @@ TEST_CASE("verlet: a launched disk makes contact at the predicted time", "[integ
   CHECK(first_contact <= t_contact + dt * (1.0 + 1e-3));
   const SolverStats s = verlet.stats();
   CHECK(s.events.creation >= 1);
-  CHECK(s.events.neighbour_rebuilds >= 2.0 / 0.15 - 1);  // one per skin/2 travelled
+  CHECK(s.events.neighbour_rebuilds >= 12);  // 2 / (skin/2) = 13 half-skins travelled
 }
 
 TEST_CASE("verlet: relaxes a frictional packing to the strict rule within the Coulomb cone",
@@ -247,30 +292,64 @@ TEST_CASE("verlet: an unstable step is an IntegrationError and leaves a finite s
     CHECK(std::isfinite(result.residuals.max_kinetic));
   }
   SECTION("directly: the system keeps the last accepted state") {
-    DiskSystem system(start, ModelParams{}, inertial_options());
+    // From the raw start the first half kick already moves a disk by more
+    // than half a diameter; from a nearly balanced packing the instability
+    // has to grow from small residuals over several steps first.
+    const bool balanced = GENERATE(false, true);
+    Packing initial = start;
+    if (balanced) {
+      MinimizerOptions loose;
+      loose.force_tol = 1e-3;
+      const MinimizeResult relaxed = minimize(
+          start, ModelParams{}, inertial_options(),
+          [] { return std::make_unique<VerletIntegrator>(VerletOptions{}); }, loose);
+      REQUIRE(relaxed.status == MinimizeStatus::converged);
+      initial = relaxed.packing;
+    }
+    DiskSystem system(initial, ModelParams{}, inertial_options());
     VerletIntegrator verlet(absurd);
     verlet.initialize(system, 0.0);
     std::vector<Vec2> before = system.packing().positions;
     double t_before = verlet.time();
+    std::int64_t steps_before = 0;
     bool failed = false;
-    for (int k = 0; k < 100 && !failed; ++k) {
+    for (int k = 0; k < 1000 && !failed; ++k) {
       try {
         before = system.packing().positions;
         t_before = verlet.time();
+        steps_before = verlet.stats().steps;
         verlet.advance(1e9);
       } catch (const IntegrationError& e) {
         failed = true;
-        CHECK_THAT(std::string(e.what()), Contains("verlet") && Contains("step") && Contains("t = "));
+        const std::string step = "step " + std::to_string(steps_before + 1);
+        CHECK_THAT(std::string(e.what()),
+                   Contains("verlet") && Contains(step) && Contains("dt = 5"));
       }
     }
     REQUIRE(failed);
+    if (balanced) CHECK(steps_before > 1);
     CHECK(verlet.time() == t_before);
+    CHECK(verlet.stats().steps == steps_before);
     CHECK(all_finite(system.packing()));
     for (std::size_t i = 0; i < before.size(); ++i) {
       CHECK(system.packing().positions[i].x == before[i].x);
       CHECK(system.packing().positions[i].y == before[i].y);
     }
   }
+}
+
+TEST_CASE("verlet: the last step is shortened to land on t_limit", "[integrate]") {
+  DiskSystem system(pair_scene(0.9, 0.5), ModelParams{}, inertial_options());
+  VerletIntegrator verlet(VerletOptions{0.1, 0.3});
+  verlet.initialize(system, 1.0);
+  CHECK(verlet.advance(1.25).status == AdvanceStatus::step);
+  CHECK(verlet.advance(1.25).status == AdvanceStatus::step);
+  const AdvanceResult last = verlet.advance(1.25);
+  CHECK(last.status == AdvanceStatus::limit);
+  CHECK(last.t == 1.25);
+  CHECK(verlet.time() == 1.25);
+  CHECK(verlet.advance(1.25).status == AdvanceStatus::limit);  // nothing left to do
+  CHECK(verlet.stats().steps == 3);
 }
 
 TEST_CASE("verlet: bad options and an overdamped system are rejected", "[integrate]") {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "jamode/integrate/arkode_integrator.hpp"
+#include "jamode/integrate/verlet_integrator.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/disk_system.hpp"
 
@@ -14,7 +15,7 @@ namespace jamode {
 struct BackendOptions {
   std::string name = "arkode-erk";  ///< see backend_names()
   ArkodeOptions arkode;
-  double verlet_dt = 0.05;          ///< fixed step of the velocity-Verlet reference
+  VerletOptions verlet;
   void validate() const;
 };
 
@@ -23,6 +24,11 @@ std::vector<std::string> backend_names();
 
 /// The model a backend integrates (verlet runs the inertial model).
 Dynamics dynamics_of(const BackendOptions& options);
+
+/// DiskSystem options that suit a backend: its model, and for ARKODE a
+/// re-stick margin of 10 atol on the stretches.
+DiskSystemOptions system_options_for(const BackendOptions& options,
+                                     DiskSystemOptions base = {});
 
 /// A factory of fresh integrators for `options`.
 IntegratorFactory make_integrator_factory(const BackendOptions& options);

@@ -18,7 +18,9 @@
 // implicit half kick of the drag compose to the trapezoidal rule, so the
 // scheme stays second order in h with the drag, and the implicit half keeps
 // the drag itself unconditionally stable; the springs need h well below
-// 2 / omega_max (omega_max^2 ~ 2 z K / (m sigma)), about 0.5 for dense disks.
+// 2 / omega_max (omega_max^2 ~ 2 z K / (m sigma)). Measured for N = 32 at
+// phi = 0.86: dt = 0.7 still runs from a random start, dt = 1.5 diverges
+// even near balance; the default 0.05 leaves a wide margin for accuracy.
 //
 // Unlike the ARKODE backends this one does not stop at mode changes: contact
 // creation and breakage and the Coulomb projection happen at the end of each
@@ -99,15 +101,15 @@ class VerletIntegrator final : public Integrator {
   bool frictional_ = false;
   double mass_ = 1.0;
   double drag_ = 1.0;
-  double max_step_length_ = 0.5;     // 0.5 sigma_s: a larger move per step is divergence
-  std::vector<double> inertia_;      // I_i
-  std::vector<double> rot_drag_;     // b_t,i
+  double max_step_length_ = 0.5;  // 0.5 sigma_s: a larger move per step is divergence
+  std::vector<double> inertia_;   // I_i
+  std::vector<double> rot_drag_;  // b_t,i
   std::vector<double> half_diameter_;
 
   State now_;
   State trial_;
-  std::vector<Vec2> midpoint_;      // x + (h/2) v', for the stretch update
-  std::vector<double> advanced_xi_; // xi of now_.contacts after the midpoint update
+  std::vector<Vec2> midpoint_;       // x + (h/2) v', for the stretch update
+  std::vector<double> advanced_xi_;  // xi of now_.contacts after the midpoint update
 
   CellList cells_;
   std::vector<CandidatePair> neighbours_;  // pairs within max diameter + skin at the build

@@ -27,7 +27,8 @@
 //     hold timer   t_release - t                         falling (while a hold is active)
 // At a root, handle_events applies the change and leaves the state strictly on
 // the new side of every switching surface (a re-stuck contact is put a
-// relative `cone_margin` inside the cone, a new contact has a positive
+// relative `cone_margin` plus an absolute `stretch_margin` inside the cone,
+// a new contact has a positive
 // overlap), so no armed root function is exactly zero after a restart and none
 // is identically zero while a contact slides.
 //
@@ -74,6 +75,10 @@ struct DiskSystemOptions {
   Dynamics dynamics = Dynamics::overdamped;
   double skin = 0.3;            ///< neighbour-list skin, in small diameters
   double cone_margin = 1e-12;   ///< relative inward offset of a re-stuck contact
+  /// Absolute inward offset of a re-stuck stretch. It should exceed the
+  /// integration error of xi (backends_system_options sets 10 atol), or that
+  /// error alone pushes a re-stuck contact back out and it chatters.
+  double stretch_margin = 0.0;
   ChatterOptions chatter;
   std::vector<Drive> drives;
   void validate() const;
@@ -138,11 +143,14 @@ class DiskSystem {
   const std::vector<Contact>& contacts() const { return packing_.contacts; }
   const std::vector<Vec2>& velocities() const { return velocity_; }
   const std::vector<double>& spins() const { return spin_; }
-  void set_velocities(std::vector<Vec2> v, std::vector<double> omega);
+  /// Copies into the existing storage (no allocation once sized).
+  void set_velocities(const std::vector<Vec2>& v, const std::vector<double>& omega);
   const ModelParams& model() const { return model_; }
   const ContactLaw& law() const { return law_; }
   const DiskSystemOptions& options() const { return options_; }
   const EventCounts& event_counts() const { return counts_; }
+  /// Slip direction s = sign(xi) of contact c, fixed while its mode lasts.
+  double slip_sign(std::size_t c) const { return slip_sign_[c]; }
   std::int64_t rhs_evaluations() const { return rhs_evals_; }
   std::int64_t root_evaluations() const { return root_evals_; }
 
@@ -171,6 +179,11 @@ class DiskSystem {
   bool note_event(double t, std::int32_t i, std::int32_t j);
   bool is_held(std::int32_t i, std::int32_t j) const;
   void release_holds(double t);
+  /// |xi| of a contact re-stuck just inside a cone of radius `cone`.
+  double inside_cone(double cone) const {
+    const double inside = cone * (1.0 - options_.cone_margin) - options_.stretch_margin;
+    return inside > 0.0 ? inside : 0.0;
+  }
 
   Packing packing_;
   ModelParams model_;

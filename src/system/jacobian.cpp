@@ -1,0 +1,294 @@
+#include "jamode/system/jacobian.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <utility>
+
+#include "jamode/core/error.hpp"
+#include "jamode/system/force_field.hpp"
+
+namespace jamode {
+
+namespace {
+
+std::int64_t offset_of(const std::vector<std::int64_t>& row, std::int64_t col) {
+  const auto it = std::lower_bound(row.begin(), row.end(), col);
+  assert(it != row.end() && *it == col);
+  return it - row.begin();
+}
+
+}  // namespace
+
+Jacobian::Jacobian(const DiskSystem& system) {
+  if (system.inertial())
+    throw ConfigError("Jacobian: only the overdamped model is supported (got dynamics = inertial)");
+  const Packing& p = system.packing();
+  box_ = p.box;
+  diameters_ = p.diameters;
+  contacts_ = p.contacts;
+  law_ = system.law();
+  drag_ = system.model().drag;
+  n_disks_ = system.n_disks();
+  dof_ = system.dof_per_disk();
+  frictional_ = system.frictional();
+  assert(dof_ == (frictional_ ? 3u : 2u));
+  const std::size_t nc = contacts_.size();
+  slip_sign_.assign(nc, 1.0);
+  if (frictional_)
+    for (std::size_t c = 0; c < nc; ++c) slip_sign_[c] = system.slip_sign(c);
+  inv_rot_drag_.resize(n_disks_);
+  for (std::size_t i = 0; i < n_disks_; ++i)
+    inv_rot_drag_[i] = 1.0 / system.model().rotational_drag(diameters_[i]);
+  drives_ = system.options().drives;
+  drive_of_.assign(n_disks_, -1);
+  for (std::size_t k = 0; k < drives_.size(); ++k) drive_of_[drives_[k].disk] = static_cast<int>(k);
+
+  // Columns of row x_i: positions of i and of its contact partners, then the
+  // stretches of its contacts (all xi columns come after all disk columns).
+  std::vector<std::vector<std::pair<std::int32_t, std::size_t>>> adjacency(n_disks_);
+  for (std::size_t c = 0; c < nc; ++c) {
+    adjacency[contacts_[c].i].emplace_back(contacts_[c].j, c);
+    adjacency[contacts_[c].j].emplace_back(contacts_[c].i, c);
+  }
+  const auto xi_col = [&](std::size_t c) { return static_cast<std::int64_t>(n_disks_ * dof_ + c); };
+  std::vector<std::vector<std::int64_t>> x_row(n_disks_);
+  std::vector<std::int32_t> disks;
+  std::vector<std::size_t> own_contacts;
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    disks.assign(1, static_cast<std::int32_t>(i));
+    own_contacts.clear();
+    for (const auto& [k, c] : adjacency[i]) {
+      disks.push_back(k);
+      own_contacts.push_back(c);
+    }
+    std::sort(disks.begin(), disks.end());
+    std::sort(own_contacts.begin(), own_contacts.end());
+    auto& row = x_row[i];
+    for (const std::int32_t k : disks) {
+      row.push_back(static_cast<std::int64_t>(k * dof_));
+      row.push_back(static_cast<std::int64_t>(k * dof_ + 1));
+    }
+    if (frictional_)
+      for (const std::size_t c : own_contacts) row.push_back(xi_col(c));
+  }
+
+  // Disk rows x_i, y_i (identical columns) and theta_i (theta_i inserted).
+  auto& row_ptr = pattern_.row_ptr;
+  auto& cols = pattern_.col_index;
+  std::size_t xi_rows_bound = 0;  // sum over contacts of the two x-row lengths
+  if (frictional_)
+    for (const auto& c : contacts_) xi_rows_bound += x_row[c.i].size() + x_row[c.j].size();
+  std::size_t disk_nnz = 0;
+  for (const auto& row : x_row) disk_nnz += dof_ * row.size() + (frictional_ ? 1 : 0);
+  cols.reserve(disk_nnz + xi_rows_bound);
+  xi_map_.reserve(xi_rows_bound);
+  row_ptr.reserve(system.size() + 1);
+  row_ptr.assign(1, 0);
+  disk_row_start_.resize(n_disks_);
+  disk_row_len_.resize(n_disks_);
+  theta_slot_.assign(n_disks_, -1);
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    const auto& row = x_row[i];
+    disk_row_start_[i] = static_cast<std::int64_t>(cols.size());
+    disk_row_len_[i] = static_cast<std::int64_t>(row.size());
+    for (int component = 0; component < 2; ++component) {
+      cols.insert(cols.end(), row.begin(), row.end());
+      row_ptr.push_back(static_cast<std::int64_t>(cols.size()));
+    }
+    if (frictional_) {
+      const auto theta = static_cast<std::int64_t>(i * dof_ + 2);
+      const std::int64_t slot = offset_of(row, theta - 2) + 2;  // right after y_i
+      theta_slot_[i] = slot;
+      cols.insert(cols.end(), row.begin(), row.begin() + slot);
+      cols.push_back(theta);
+      cols.insert(cols.end(), row.begin() + slot, row.end());
+      row_ptr.push_back(static_cast<std::int64_t>(cols.size()));
+    }
+  }
+
+  slots_.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::int32_t i = contacts_[c].i, j = contacts_[c].j;
+    ContactSlots& s = slots_[c];
+    s.i = i;
+    s.j = j;
+    s.i_self = offset_of(x_row[i], i * static_cast<std::int64_t>(dof_));
+    s.i_other = offset_of(x_row[i], j * static_cast<std::int64_t>(dof_));
+    s.j_self = offset_of(x_row[j], j * static_cast<std::int64_t>(dof_));
+    s.j_other = offset_of(x_row[j], i * static_cast<std::int64_t>(dof_));
+    s.i_xi = frictional_ ? offset_of(x_row[i], xi_col(c)) : -1;
+    s.j_xi = frictional_ ? offset_of(x_row[j], xi_col(c)) : -1;
+    s.xi_row_map = -1;
+  }
+
+  // Rows xi_c: the union of the x rows of i and j, with the map from each of
+  // their entries to the entry of the same column in row xi_c.
+  if (frictional_) {
+    std::vector<std::int64_t> merged;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& ri = x_row[contacts_[c].i];
+      const auto& rj = x_row[contacts_[c].j];
+      merged.clear();
+      std::set_union(ri.begin(), ri.end(), rj.begin(), rj.end(), std::back_inserter(merged));
+      const auto start = static_cast<std::int64_t>(cols.size());
+      cols.insert(cols.end(), merged.begin(), merged.end());
+      row_ptr.push_back(static_cast<std::int64_t>(cols.size()));
+      slots_[c].xi_row_map = static_cast<std::int64_t>(xi_map_.size());
+      for (const auto* row : {&ri, &rj})
+        for (const std::int64_t col : *row) xi_map_.push_back(start + offset_of(merged, col));
+    }
+  }
+  assert(pattern_.n_rows() == system.size());
+
+  scratch_.resize(nc);
+  velocity_.resize(n_disks_);
+  spin_.resize(n_disks_);
+}
+
+std::int64_t Jacobian::disk_row_index(std::size_t i, int component, std::int64_t offset) const {
+  const std::int64_t len = disk_row_len_[i];
+  std::int64_t index = disk_row_start_[i] + component * len + offset;
+  if (component == 2 && offset >= theta_slot_[i]) ++index;
+  return index;
+}
+
+void Jacobian::evaluate(double t, const double* y, double* values) const {
+  const std::size_t nc = contacts_.size();
+  const double k_n = law_.k_normal;
+  const double k_t = law_.k_tangential;
+
+  // Forces, torques and the overdamped velocities at y (as DiskSystem::rhs).
+  std::fill(velocity_.begin(), velocity_.end(), Vec2{});
+  std::fill(spin_.begin(), spin_.end(), 0.0);
+  for_each_contact(
+      box_, diameters_, contacts_, law_,
+      [&](std::int32_t i) {
+        return Vec2{y[static_cast<std::size_t>(i) * dof_], y[static_cast<std::size_t>(i) * dof_ + 1]};
+      },
+      [&](std::size_t c) { return frictional_ ? y[n_disks_ * dof_ + c] : 0.0; },
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
+          const PairForce& f) {
+        scratch_[c] = ContactScratch{g, f.fn, frictional_ ? y[n_disks_ * dof_ + c] : 0.0};
+        velocity_[i] += f.force_i;
+        velocity_[j] -= f.force_i;
+        spin_[i] += f.torque;
+        spin_[j] += f.torque;
+      });
+  for (std::size_t i = 0; i < n_disks_; ++i) {
+    if (drive_of_[i] >= 0) {
+      const Drive& d = drives_[drive_of_[i]];
+      velocity_[i] = d.velocity(t);
+      spin_[i] = d.spin ? d.spin(t) : 0.0;
+    } else {
+      velocity_[i] = (1.0 / drag_) * velocity_[i];
+      spin_[i] *= inv_rot_drag_[i];
+    }
+  }
+
+  std::fill(values, values + pattern_.nnz(), 0.0);
+
+  // Velocity rows of every disk: contact c adds A_c/b_n etc. (header formulas).
+  const double inv_drag = 1.0 / drag_;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const ContactScratch& s = scratch_[c];
+    const ContactSlots& slot = slots_[c];
+    const Vec2 n = s.g.n, tg = s.g.t;
+    const double kn = k_n / s.g.sigma_ij;
+    const double ftt = s.fn / s.g.r;          // coefficient of t t^T
+    const double fnt = k_t * s.xi / s.g.r;    // coefficient of n t^T
+    const double axx = inv_drag * (-kn * n.x * n.x + ftt * tg.x * tg.x + fnt * n.x * tg.x);
+    const double axy = inv_drag * (-kn * n.x * n.y + ftt * tg.x * tg.y + fnt * n.x * tg.y);
+    const double ayx = inv_drag * (-kn * n.y * n.x + ftt * tg.y * tg.x + fnt * n.y * tg.x);
+    const double ayy = inv_drag * (-kn * n.y * n.y + ftt * tg.y * tg.y + fnt * n.y * tg.y);
+    const double bx = -inv_drag * k_t * tg.x, by = -inv_drag * k_t * tg.y;
+    const double a_coef = 0.5 * k_t * s.xi;  // dtau/dd = a_coef n^T
+    const double e = 0.5 * s.g.r * k_t;      // dtau/dxi
+
+    // Disk i: +A on r_i, -A on r_j, +b on xi_c; theta row +a on r_i, -a on r_j.
+    // Disk j: +A on r_j, -A on r_i, -b on xi_c; theta row -a on r_j, +a on r_i.
+    const std::pair<std::int32_t, double> ends[2] = {{slot.i, 1.0}, {slot.j, -1.0}};
+    for (const auto& [disk, sign] : ends) {
+      const auto k = static_cast<std::size_t>(disk);
+      if (drive_of_[k] >= 0) continue;
+      const std::int64_t self = sign > 0 ? slot.i_self : slot.j_self;
+      const std::int64_t other = sign > 0 ? slot.i_other : slot.j_other;
+      double* rx = values + disk_row_index(k, 0, 0);
+      double* ry = values + disk_row_index(k, 1, 0);
+      rx[self] += axx;
+      rx[self + 1] += axy;
+      rx[other] -= axx;
+      rx[other + 1] -= axy;
+      ry[self] += ayx;
+      ry[self + 1] += ayy;
+      ry[other] -= ayx;
+      ry[other + 1] -= ayy;
+      if (!frictional_) continue;
+      const std::int64_t xi = sign > 0 ? slot.i_xi : slot.j_xi;
+      rx[xi] += sign * bx;
+      ry[xi] += sign * by;
+      const double ar = a_coef * inv_rot_drag_[k];
+      // theta row: d/dr_i = +a, d/dr_j = -a for both disks (tau_c is shared).
+      const std::int64_t col_i = sign > 0 ? self : other;
+      const std::int64_t col_j = sign > 0 ? other : self;
+      values[disk_row_index(k, 2, col_i)] += ar * n.x;
+      values[disk_row_index(k, 2, col_i + 1)] += ar * n.y;
+      values[disk_row_index(k, 2, col_j)] -= ar * n.x;
+      values[disk_row_index(k, 2, col_j + 1)] -= ar * n.y;
+      values[disk_row_index(k, 2, xi)] += e * inv_rot_drag_[k];
+    }
+  }
+  if (!frictional_) return;
+
+  // Rows xi_c: a combination of the velocity rows of i and j plus a geometric
+  // term on the columns of r_i (+) and r_j (-).
+  const double mu_kt = law_.mu / k_t;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const ContactScratch& s = scratch_[c];
+    const ContactSlots& slot = slots_[c];
+    const Vec2 n = s.g.n, tg = s.g.t;
+    const Vec2 u = velocity_[slot.i] - velocity_[slot.j];
+    double coef_i[3], coef_j[3];
+    Vec2 geometric;
+    if (contacts_[c].sliding) {
+      const double k = slip_sign_[c] * mu_kt * (-k_n / s.g.sigma_ij);
+      coef_i[0] = k * n.x, coef_i[1] = k * n.y, coef_i[2] = 0.0;
+      coef_j[0] = -k * n.x, coef_j[1] = -k * n.y, coef_j[2] = 0.0;
+      geometric = (k * dot(u, tg) / s.g.r) * tg;
+    } else {
+      const double half_r = 0.5 * s.g.r;
+      const double omega = spin_[slot.i] + spin_[slot.j];
+      coef_i[0] = tg.x, coef_i[1] = tg.y, coef_i[2] = -half_r;
+      coef_j[0] = -tg.x, coef_j[1] = -tg.y, coef_j[2] = -half_r;
+      geometric = (-dot(u, n) / s.g.r) * tg - (0.5 * omega) * n;
+    }
+    const std::int64_t* map = xi_map_.data() + slot.xi_row_map;
+    const std::pair<std::int32_t, const double*> ends[2] = {{slot.i, coef_i}, {slot.j, coef_j}};
+    for (const auto& [disk, coef] : ends) {
+      const auto k = static_cast<std::size_t>(disk);
+      const std::int64_t len = disk_row_len_[k];
+      const double* rx = values + disk_row_index(k, 0, 0);
+      const double* ry = rx + len;
+      const double* rt = ry + len;  // theta row; shifted by one after theta_slot
+      const std::int64_t split = theta_slot_[k];
+      for (std::int64_t q = 0; q < split; ++q)
+        values[map[q]] += coef[0] * rx[q] + coef[1] * ry[q] + coef[2] * rt[q];
+      for (std::int64_t q = split; q < len; ++q)
+        values[map[q]] += coef[0] * rx[q] + coef[1] * ry[q] + coef[2] * rt[q + 1];
+      map += len;
+    }
+    map = xi_map_.data() + slot.xi_row_map;  // disk i's x row: r_i at i_self, r_j at i_other
+    values[map[slot.i_self]] += geometric.x;
+    values[map[slot.i_self + 1]] += geometric.y;
+    values[map[slot.i_other]] -= geometric.x;
+    values[map[slot.i_other + 1]] -= geometric.y;
+  }
+}
+
+void Jacobian::write_csr(std::int64_t* row_ptr, std::int64_t* col_index, double* values,
+                         double t, const double* y) const {
+  std::copy(pattern_.row_ptr.begin(), pattern_.row_ptr.end(), row_ptr);
+  std::copy(pattern_.col_index.begin(), pattern_.col_index.end(), col_index);
+  evaluate(t, y, values);
+}
+
+}  // namespace jamode

@@ -1,0 +1,151 @@
+// Relaxation benchmark (engine part 1): fixed overlapping packings relaxed to
+// mechanical stability by every backend, under both stopping rules.
+//
+// Scenes: N = 32, 128 (and 512 with --full), mu = 0 and 0.1, phi = 0.86,
+// uniform random (overlapping) positions from seed 1. Model: overdamped for
+// arkode-erk; the inertial model with a small mass for verlet, whose m -> 0
+// limit is the overdamped flow.
+//
+// Reference: arkode-erk at atol = 1e-13 under the strict rule with
+// force_tol = 1e-9, i.e. the converged endpoint of the overdamped flow.
+// Every other run reports Delta r (rms displacement of its endpoint from the
+// reference, SPEC section 7) and whether it reached the same contact network.
+// For verlet, a sweep of dt (at two masses) shows the step it needs to come
+// as close to the reference as arkode-erk at its default tolerance.
+//
+// Usage: bench_relax [--full] [--csv FILE]
+// Figures, not a test: the ratios are measured side by side in one run.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "jamode/analysis/compare.hpp"
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/integrate/backends.hpp"
+#include "jamode/minimize/minimizer.hpp"
+#include "jamode/packing/generate.hpp"
+
+using namespace jamode;
+
+namespace {
+
+struct Run {
+  std::string method;
+  std::string setting;
+  MinimizeResult result;
+};
+
+MinimizeResult run(const Packing& start, const BackendOptions& backend, double mass,
+                   const MinimizerOptions& options) {
+  ModelParams model;
+  model.mass = mass;
+  return minimize(start, model, system_options_for(backend), make_integrator_factory(backend),
+                  options);
+}
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool full = false;
+  const char* csv_path = nullptr;
+  for (int k = 1; k < argc; ++k) {
+    if (!std::strcmp(argv[k], "--full")) full = true;
+    else if (!std::strcmp(argv[k], "--csv") && k + 1 < argc) csv_path = argv[++k];
+    else {
+      std::fprintf(stderr, "usage: bench_relax [--full] [--csv FILE]\n");
+      return 2;
+    }
+  }
+  FILE* csv = csv_path ? std::fopen(csv_path, "w") : nullptr;
+  if (csv)
+    std::fprintf(csv,
+                 "N,mu,rule,method,setting,status,wall_s,rhs,roots,steps,creation,breakage,"
+                 "stick_to_slip,slip_to_stick,rebuilds,holds,U_per_N,rel_force,delta_r,"
+                 "same_network\n");
+  std::vector<int> sizes = {32, 128};
+  if (full) sizes.push_back(512);
+
+  std::printf("%5s %4s %6s %-11s %-16s %-10s %8s %9s %8s %6s %6s %6s %6s %5s %12s %9s %9s %4s\n",
+              "N", "mu", "rule", "method", "setting", "status", "wall_s", "RHS", "roots",
+              "create", "break", "s2slip", "s2stck", "nbr", "U/N", "relF", "dr", "net");
+  for (int n : sizes)
+    for (double mu : {0.0, 0.1}) {
+      GenerateOptions g;
+      g.n_disks = n;
+      g.phi = 0.86;
+      g.seed = 1;
+      g.mu = mu;
+      g.placement = Placement::random;
+      const Packing start = generate_packing(g);
+
+      BackendOptions reference_backend;
+      reference_backend.arkode.atol = 1e-13;
+      MinimizerOptions reference_options;
+      reference_options.force_tol = 1e-9;
+      reference_options.max_wall_seconds = 600;
+      const MinimizeResult reference = run(start, reference_backend, 1.0, reference_options);
+
+      for (StopRule rule : {StopRule::strict, StopRule::paper}) {
+        MinimizerOptions options;
+        options.rule = rule;
+        options.max_wall_seconds = 120;
+        std::vector<Run> runs;
+        runs.push_back({"reference", "atol=1e-13", reference});
+        for (double atol : {1e-8, 1e-10, 1e-12}) {
+          BackendOptions b;
+          b.arkode.atol = atol;
+          runs.push_back({"arkode-erk", fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
+        }
+        for (double mass : {1e-2, 1e-3})
+          for (double dt : {0.02, 0.005, 0.00125}) {
+            if (dt > 2.0 * mass) continue;  // explicit drag half-kick is unstable beyond 2m/b
+            BackendOptions b;
+            b.name = "verlet";
+            b.verlet.dt = dt;
+            runs.push_back({"verlet", fmt("m=%.0e,", mass) + fmt("dt=%g", dt),
+                            run(start, b, mass, options)});
+          }
+        for (const Run& r : runs) {
+          if (r.method == "reference" && rule == StopRule::paper) continue;
+          const MinimizeResult& m = r.result;
+          const PackingComparison c = compare_packings(m.packing, reference.packing);
+          const SolverStats& s = m.stats;
+          std::printf(
+              "%5d %4.1f %6s %-11s %-16s %-10s %8.3f %9lld %8lld %6lld %6lld %6lld %6lld %5lld "
+              "%12.6e %9.2e %9.2e %4s\n",
+              n, mu, to_string(rule), r.method.c_str(), r.setting.c_str(), to_string(m.status),
+              s.wall_seconds, static_cast<long long>(s.rhs_evals),
+              static_cast<long long>(s.root_evals), static_cast<long long>(s.events.creation),
+              static_cast<long long>(s.events.breakage),
+              static_cast<long long>(s.events.stick_to_slip),
+              static_cast<long long>(s.events.slip_to_stick),
+              static_cast<long long>(s.events.neighbour_rebuilds), m.residuals.energy_per_disk,
+              m.residuals.rel_force, c.delta_r, c.same_network ? "same" : "diff");
+          if (csv)
+            std::fprintf(csv, "%d,%g,%s,%s,%s,%s,%.6f,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%.10e,%.3e,%.3e,%d\n",
+                         n, mu, to_string(rule), r.method.c_str(), r.setting.c_str(),
+                         to_string(m.status), s.wall_seconds,
+                         static_cast<long long>(s.rhs_evals), static_cast<long long>(s.root_evals),
+                         static_cast<long long>(s.steps), static_cast<long long>(s.events.creation),
+                         static_cast<long long>(s.events.breakage),
+                         static_cast<long long>(s.events.stick_to_slip),
+                         static_cast<long long>(s.events.slip_to_stick),
+                         static_cast<long long>(s.events.neighbour_rebuilds),
+                         static_cast<long long>(s.events.chatter_holds),
+                         m.residuals.energy_per_disk, m.residuals.rel_force, c.delta_r,
+                         c.same_network ? 1 : 0);
+          std::fflush(stdout);
+        }
+      }
+    }
+  if (csv) std::fclose(csv);
+  return 0;
+}
