@@ -31,6 +31,7 @@ add_library(jamode_lib STATIC
   src/system/disk_system.cpp
   src/system/jacobian.cpp
   src/integrate/arkode_integrator.cpp
+  src/integrate/cvode_integrator.cpp
   src/integrate/verlet_integrator.cpp
   src/minimize/minimizer.cpp
   src/integrate/backends.cpp

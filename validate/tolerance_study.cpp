@@ -33,7 +33,7 @@ MinimizeResult relax(const Packing& start, double atol) {
   b.arkode.atol = atol;
   MinimizerOptions o;
   o.force_tol = 1e-9;
-  o.max_wall_seconds = 300;
+  o.max_wall_seconds = 20;  // loose explicit runs can floor above force_tol: report, move on
   return minimize(start, ModelParams{}, system_options_for(b), make_integrator_factory(b), o);
 }
 

@@ -22,6 +22,7 @@ struct RelaxArgs {
   MinimizerOptions minimizer;
   std::string stop = "strict";
   ModelParams model;
+  double atol = ArkodeOptions{}.atol;
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
   bool overwrite = false;
@@ -55,6 +56,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
     throw ConfigError("--stop must be strict or paper (got " + a.stop + ")");
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
+  a.backend.set_atol(a.atol);
   a.backend.validate();
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
@@ -70,7 +72,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["input"] = a.input;
   header.parameters["integrator"] = a.backend.name;
   header.parameters["stop"] = a.stop;
-  header.parameters["atol"] = exact(a.backend.arkode.atol);
+  header.parameters["atol"] = exact(a.atol);
   header.parameters["rtol"] = exact(a.backend.arkode.rtol);
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
@@ -117,12 +119,18 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--integrator", a->backend.name, "backend")
       ->check(CLI::IsMember(backend_names()))
       ->capture_default_str();
-  cmd->add_option("--atol", a->backend.arkode.atol,
+  cmd->add_option("--atol", a->atol,
                   "absolute tolerance on positions and stretches (angles: 2 atol)")
+      ->capture_default_str();
+  cmd->add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf)")
       ->capture_default_str();
   cmd->add_option("--rtol", a->backend.arkode.rtol, "relative tolerance")->capture_default_str();
   cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
       ->check(CLI::IsMember(arkode_erk_tables()))
+      ->capture_default_str();
+  cmd->add_option("--implicit-table", a->backend.arkode.implicit_table,
+                  "ARKODE implicit table (arkode-dirk)")
+      ->check(CLI::IsMember(arkode_dirk_tables()))
       ->capture_default_str();
   cmd->add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str();
   cmd->add_option("--mass", a->model.mass,

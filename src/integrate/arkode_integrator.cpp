@@ -3,12 +3,15 @@
 #include <arkode/arkode_arkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.hpp>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
 #include "jamode/core/error.hpp"
+#include "jamode/system/jacobian.hpp"
 
 namespace jamode {
 
@@ -37,11 +40,32 @@ std::vector<std::string> arkode_erk_tables() {
           "ARKODE_ARK437L2SA_ERK_7_3_4", "ARKODE_ARK548L2SAb_ERK_8_4_5"};
 }
 
+std::vector<std::string> arkode_dirk_tables() {
+  return {"ARKODE_SDIRK_2_1_2",           "ARKODE_BILLINGTON_3_3_2",
+          "ARKODE_TRBDF2_3_3_2",          "ARKODE_KVAERNO_4_2_3",
+          "ARKODE_ARK324L2SA_DIRK_4_2_3", "ARKODE_CASH_5_2_4",
+          "ARKODE_CASH_5_3_4",            "ARKODE_SDIRK_5_3_4",
+          "ARKODE_KVAERNO_5_3_4",         "ARKODE_ARK436L2SA_DIRK_6_3_4",
+          "ARKODE_KVAERNO_7_4_5",         "ARKODE_ARK548L2SA_DIRK_8_4_5",
+          "ARKODE_ARK437L2SA_DIRK_7_3_4", "ARKODE_ARK548L2SAb_DIRK_8_4_5",
+          "ARKODE_ESDIRK324L2SA_4_2_3",   "ARKODE_ESDIRK325L2SA_5_2_3",
+          "ARKODE_ESDIRK32I5L2SA_5_2_3",  "ARKODE_ESDIRK436L2SA_6_3_4",
+          "ARKODE_ESDIRK43I6L2SA_6_3_4",  "ARKODE_QESDIRK436L2SA_6_3_4",
+          "ARKODE_ESDIRK437L2SA_7_3_4",   "ARKODE_ESDIRK547L2SA_7_4_5",
+          "ARKODE_ESDIRK547L2SA2_7_4_5"};
+}
+
 void ArkodeOptions::validate() const {
   std::ostringstream msg;
   bool known = false;
   for (const auto& t : arkode_erk_tables()) known = known || t == table;
+  bool known_implicit = false;
+  for (const auto& t : arkode_dirk_tables()) known_implicit = known_implicit || t == implicit_table;
   if (!known) msg << "table '" << table << "' is not an embedded ARKODE ERK table";
+  else if (!known_implicit)
+    msg << "implicit table '" << implicit_table << "' is not an embedded ARKODE DIRK table";
+  else if (klu_ordering < 0 || klu_ordering > 2)
+    msg << "klu_ordering must be 0 (AMD), 1 (COLAMD) or 2 (natural) (got " << klu_ordering << ")";
   else if (!(rtol >= 0 && rtol < 1)) msg << "rtol must lie in [0, 1) (got " << rtol << ")";
   else if (!(atol > 0 && std::isfinite(atol))) msg << "atol must be > 0 (got " << atol << ")";
   else if (!(initial_step >= 0)) msg << "initial_step must be >= 0 (got " << initial_step << ")";
@@ -54,9 +78,19 @@ struct ArkodeIntegrator::Handles {
   N_Vector y = nullptr;
   N_Vector abstol = nullptr;
   void* mem = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  std::unique_ptr<Jacobian> jacobian;
   ~Handles() { clear(); }
+  void clear_linear_solver() {
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    LS = nullptr;
+    A = nullptr;
+  }
   void clear() {
     if (mem) ARKStepFree(&mem);
+    clear_linear_solver();
     if (y) N_VDestroy(y);
     if (abstol) N_VDestroy(abstol);
     mem = nullptr;
@@ -80,6 +114,20 @@ struct ArkodeIntegrator::Callbacks {
     auto* self = static_cast<ArkodeIntegrator*>(data);
     try {
       self->system_->roots(t, N_VGetArrayPointer(y), g);
+      return 0;
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int jacobian(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* data,
+                      N_Vector, N_Vector, N_Vector) {
+    auto* self = static_cast<ArkodeIntegrator*>(data);
+    try {
+      ++self->jac_evals_;
+      self->h_->jacobian->write_csr(SUNSparseMatrix_IndexPointers(J),
+                                    SUNSparseMatrix_IndexValues(J), SUNSparseMatrix_Data(J), t,
+                                    N_VGetArrayPointer(y));
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -148,12 +196,20 @@ void ArkodeIntegrator::create(double t0) {
   const std::size_t n = system_->size();
   h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->context);
   system_->pack_state(N_VGetArrayPointer(h_->y));
-  h_->mem = ARKStepCreate(&Callbacks::rhs, nullptr, t0, h_->y, h_->context);
+  if (options_.implicit)
+    h_->mem = ARKStepCreate(nullptr, &Callbacks::rhs, t0, h_->y, h_->context);
+  else
+    h_->mem = ARKStepCreate(&Callbacks::rhs, nullptr, t0, h_->y, h_->context);
   if (!h_->mem) throw IntegrationError(name() + ": ARKStepCreate failed");
   check(ARKStepSetUserData(h_->mem, this), "ARKStepSetUserData");
   check(ARKStepSetErrHandlerFn(h_->mem, &Callbacks::error, this), "ARKStepSetErrHandlerFn");
-  check(ARKStepSetTableName(h_->mem, "ARKODE_DIRK_NONE", options_.table.c_str()),
-        "ARKStepSetTableName");
+  if (options_.implicit)
+    check(ARKStepSetTableName(h_->mem, options_.implicit_table.c_str(), "ARKODE_ERK_NONE"),
+          "ARKStepSetTableName");
+  else
+    check(ARKStepSetTableName(h_->mem, "ARKODE_DIRK_NONE", options_.table.c_str()),
+          "ARKStepSetTableName");
+  attach_linear_solver(true);
   set_tolerances();
   if (options_.initial_step > 0)
     check(ARKStepSetInitStep(h_->mem, options_.initial_step), "ARKStepSetInitStep");
@@ -167,12 +223,39 @@ void ArkodeIntegrator::initialize(DiskSystem& system, double t0) {
   // cumulative over the restarts that events cause.
   accumulated_ = SolverStats{};
   wall_ = 0.0;
+  jac_evals_ = 0;
+  if (options_.implicit && system.inertial())
+    throw ConfigError("arkode-dirk integrates the overdamped model only");
   system_ = &system;
   t_ = t0;
   create(t0);
 }
 
+void ArkodeIntegrator::attach_linear_solver(bool rebuild) {
+  if (!options_.implicit) return;
+  auto jacobian = std::make_unique<Jacobian>(*system_);
+  // Keep the KLU objects (and KLU's symbolic analysis) while the pattern holds.
+  rebuild = rebuild || !h_->jacobian || jacobian->pattern() != h_->jacobian->pattern();
+  h_->jacobian = std::move(jacobian);
+  if (!rebuild) return;
+  h_->clear_linear_solver();
+  const auto n = static_cast<sunindextype>(system_->size());
+  h_->A = SUNSparseMatrix(n, n, static_cast<sunindextype>(h_->jacobian->nnz()), CSR_MAT,
+                          h_->context);
+  h_->LS = SUNLinSol_KLU(h_->y, h_->A, h_->context);
+  if (!h_->A || !h_->LS) throw IntegrationError(name() + ": cannot create the KLU solver");
+  check(SUNLinSol_KLUSetOrdering(h_->LS, options_.klu_ordering), "SUNLinSol_KLUSetOrdering");
+  check(ARKStepSetLinearSolver(h_->mem, h_->LS, h_->A), "ARKStepSetLinearSolver");
+  check(ARKStepSetJacFn(h_->mem, &Callbacks::jacobian), "ARKStepSetJacFn");
+}
+
 void ArkodeIntegrator::restart(bool size_changed) {
+  // ARKStepReset does not initialise a newly attached linear solver (its
+  // RESET_INIT path skips it), so an implicit method whose Jacobian pattern
+  // changed goes through Resize even at the same size.
+  if (!size_changed && options_.implicit && h_->jacobian &&
+      Jacobian(*system_).pattern() != h_->jacobian->pattern())
+    size_changed = true;
   if (size_changed) {
     N_Vector y = N_VNew_Serial(static_cast<sunindextype>(system_->size()), h_->context);
     system_->pack_state(N_VGetArrayPointer(y));
@@ -180,10 +263,13 @@ void ArkodeIntegrator::restart(bool size_changed) {
     N_VDestroy(h_->y);
     h_->y = y;
     set_tolerances();
+    // Resize recreated the Newton solver; the matrix and KLU must follow.
+    attach_linear_solver(true);
     ++accumulated_.resizes;
   } else {
     system_->pack_state(N_VGetArrayPointer(h_->y));
     check(ARKStepReset(h_->mem, t_, h_->y), "ARKStepReset");
+    attach_linear_solver(false);
     ++accumulated_.restarts;
   }
   set_roots();
@@ -225,7 +311,15 @@ SolverStats ArkodeIntegrator::stats() const {
     ARKStepGetNumStepAttempts(h_->mem, &attempts);
     s.steps += steps;
     s.failed_steps += attempts - steps;
+    if (options_.implicit) {
+      long setups = 0, iters = 0;
+      ARKStepGetNumLinSolvSetups(h_->mem, &setups);
+      ARKStepGetNumNonlinSolvIters(h_->mem, &iters);
+      s.lin_setups += setups;
+      s.lin_solves += iters;
+    }
   }
+  s.jac_evals = jac_evals_;
   if (system_) {
     s.rhs_evals = system_->rhs_evaluations();
     s.root_evals = system_->root_evaluations();

@@ -6,7 +6,7 @@
 
 namespace jamode {
 
-std::vector<std::string> backend_names() { return {"arkode-erk", "verlet"}; }
+std::vector<std::string> backend_names() { return {"arkode-erk", "arkode-dirk", "cvode-bdf", "verlet"}; }
 
 void BackendOptions::validate() const {
   const auto names = backend_names();
@@ -16,7 +16,14 @@ void BackendOptions::validate() const {
     throw ConfigError("integrator '" + name + "' is not one of: " + list);
   }
   arkode.validate();
+  cvode.validate();
   verlet.validate();
+}
+
+double BackendOptions::atol() const {
+  if (name == "arkode-erk" || name == "arkode-dirk") return arkode.atol;
+  if (name == "cvode-bdf") return cvode.atol;
+  return 0.0;
 }
 
 Dynamics dynamics_of(const BackendOptions& options) {
@@ -25,7 +32,7 @@ Dynamics dynamics_of(const BackendOptions& options) {
 
 DiskSystemOptions system_options_for(const BackendOptions& options, DiskSystemOptions base) {
   base.dynamics = dynamics_of(options);
-  base.stretch_margin = options.name == "verlet" ? 0.0 : 10.0 * options.arkode.atol;
+  base.stretch_margin = 10.0 * options.atol();
   return base;
 }
 
@@ -37,7 +44,14 @@ IntegratorFactory make_integrator_factory(const BackendOptions& options) {
       return std::make_unique<VerletIntegrator>(verlet);
     };
   }
-  const ArkodeOptions arkode = options.arkode;
+  if (options.name == "cvode-bdf") {
+    const CvodeOptions cvode = options.cvode;
+    return [cvode]() -> std::unique_ptr<Integrator> {
+      return std::make_unique<CvodeIntegrator>(cvode);
+    };
+  }
+  ArkodeOptions arkode = options.arkode;
+  arkode.implicit = options.name == "arkode-dirk";
   return [arkode]() -> std::unique_ptr<Integrator> {
     return std::make_unique<ArkodeIntegrator>(arkode);
   };

@@ -1,5 +1,14 @@
-// ARKODE (ARKStep) backends: explicit Runge-Kutta now ("arkode-erk"),
-// the implicit tables with Newton and KLU to follow ("arkode-dirk").
+// ARKODE (ARKStep) backends: explicit Runge-Kutta ("arkode-erk") and
+// diagonally implicit Runge-Kutta with Newton iteration and KLU on the
+// analytic sparse Jacobian ("arkode-dirk").
+//
+// A one-step method restarts for free after an event (ARKStepReset keeps the
+// step size; Resize keeps the step heuristics), where BDF must rebuild its
+// history from order 1: with hundreds of contact events per relaxation that
+// is the DIRK's advantage over CVODE. After Resize the KLU matrix and solver
+// are rebuilt at the new size and re-attached; after a mode change of the
+// same size the Jacobian is rebuilt and the KLU objects are kept while the
+// sparsity pattern is unchanged.
 //
 // Every explicit table runs through ARKStepCreate(f, NULL, ...). SUNDIALS
 // 6.4.1's ERKStep wrongly treats every table with c_s = 1 as FSAL and loses
@@ -25,9 +34,12 @@
 namespace jamode {
 
 struct ArkodeOptions {
+  bool implicit = false;                               ///< DIRK (true) or ERK
   std::string table = "ARKODE_DORMAND_PRINCE_7_4_5";  ///< ERK table name
+  std::string implicit_table = "ARKODE_ARK324L2SA_DIRK_4_2_3";  ///< DIRK table name
+  int klu_ordering = 0;                                ///< 0 AMD, 1 COLAMD, 2 natural
   double rtol = 0.0;
-  double atol = 1e-10;
+  double atol = 1e-12;
   double initial_step = 1e-2;  ///< avoids h0 collapse at zero components (xi = 0)
   double max_step = 0.0;       ///< 0: no limit
   void validate() const;
@@ -37,7 +49,9 @@ class ArkodeIntegrator final : public Integrator {
  public:
   explicit ArkodeIntegrator(const ArkodeOptions& options);
   ~ArkodeIntegrator() override;
-  std::string name() const override { return "arkode-erk"; }
+  std::string name() const override {
+    return options_.implicit ? "arkode-dirk" : "arkode-erk";
+  }
   void initialize(DiskSystem& system, double t0) override;
   AdvanceResult advance(double t_limit) override;
   double time() const override { return t_; }
@@ -51,6 +65,7 @@ class ArkodeIntegrator final : public Integrator {
   void restart(bool size_changed);
   void set_tolerances();
   void set_roots();
+  void attach_linear_solver(bool rebuild);
   void check(int flag, const char* call);
   [[noreturn]] void fail(int flag, const char* call);
 
@@ -66,11 +81,14 @@ class ArkodeIntegrator final : public Integrator {
   std::string last_message_;
   SolverStats accumulated_;
   double wall_ = 0.0;
+  std::int64_t jac_evals_ = 0;
 
   friend struct Callbacks;
 };
 
 /// The explicit tables selectable by name (ARKODE_* enum spelling).
 std::vector<std::string> arkode_erk_tables();
+/// The implicit (DIRK) tables selectable by name.
+std::vector<std::string> arkode_dirk_tables();
 
 }  // namespace jamode

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "jamode/integrate/arkode_integrator.hpp"
+#include "jamode/integrate/cvode_integrator.hpp"
 #include "jamode/integrate/verlet_integrator.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/disk_system.hpp"
@@ -15,7 +16,15 @@ namespace jamode {
 struct BackendOptions {
   std::string name = "arkode-erk";  ///< see backend_names()
   ArkodeOptions arkode;
+  CvodeOptions cvode;
   VerletOptions verlet;
+  /// Sets the absolute tolerance of every adaptive backend.
+  void set_atol(double atol) {
+    arkode.atol = atol;
+    cvode.atol = atol;
+  }
+  /// The absolute tolerance of the selected backend (0 for fixed-step ones).
+  double atol() const;
   void validate() const;
 };
 

@@ -1,0 +1,77 @@
+// CVODE BDF backend ("cvode-bdf"): variable-order BDF with Newton iteration
+// and the KLU sparse direct solver on the analytic Jacobian (system/jacobian).
+//
+// The overdamped flow near jamming is stiff (lambda_max / lambda_min ~ 1e4
+// and growing): an implicit method takes steps far beyond the explicit
+// stability limit 2/lambda_max once the fast modes have relaxed.
+//
+// Events: CVODE has no Resize. When the state size changes (contacts made or
+// broken) the solver is re-created; when only modes flip it is re-initialised
+// (CVodeReInit). Both zero CVODE's counters, so the wrapper accumulates them
+// first; both drop to order 1, so the last step size is handed over as the
+// initial step. The Jacobian is rebuilt for every new mode; the KLU matrix and
+// its symbolic analysis are kept while the sparsity pattern is unchanged.
+// The maximum order is an option: the prototype saw an order-3 limit cycle
+// on a near-jamming relaxation that an order cap of 2 (A-stable BDF2) removed.
+// Tolerances as for ARKODE: absolute on positions, stretches (atol) and
+// angles (2 atol).
+#pragma once
+
+#include <exception>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "jamode/integrate/integrator.hpp"
+
+namespace jamode {
+
+enum class KluOrdering { amd = 0, colamd = 1, natural = 2 };
+
+struct CvodeOptions {
+  int max_order = 2;
+  double rtol = 0.0;
+  double atol = 1e-12;
+  double initial_step = 1e-2;
+  double max_step = 0.0;  ///< 0: no limit
+  KluOrdering ordering = KluOrdering::amd;
+  void validate() const;
+};
+
+class CvodeIntegrator final : public Integrator {
+ public:
+  explicit CvodeIntegrator(const CvodeOptions& options);
+  ~CvodeIntegrator() override;
+  std::string name() const override { return "cvode-bdf"; }
+  void initialize(DiskSystem& system, double t0) override;
+  AdvanceResult advance(double t_limit) override;
+  double time() const override { return t_; }
+  SolverStats stats() const override;
+
+  struct Callbacks;
+
+ private:
+  void create();
+  void reinitialize();
+  void attach_linear_solver(bool pattern_changed);
+  void set_roots();
+  void harvest_counters();
+  void check(int flag, const char* call);
+  [[noreturn]] void fail(int flag, const char* call);
+
+  CvodeOptions options_;
+  DiskSystem* system_ = nullptr;
+  struct Handles;
+  std::unique_ptr<Handles> h_;
+  double t_ = 0.0;
+  std::vector<int> rootsfound_;
+  std::exception_ptr pending_;
+  std::string last_message_;
+  SolverStats accumulated_;  // counters of solver instances already re-initialised
+  double wall_ = 0.0;
+  std::int64_t jac_evals_ = 0;
+
+  friend struct Callbacks;
+};
+
+}  // namespace jamode
