@@ -99,11 +99,13 @@ int main(int argc, char** argv) {
         options.max_wall_seconds = 120;
         std::vector<Run> runs;
         runs.push_back({"reference", "atol=1e-13", reference});
-        for (double atol : {1e-8, 1e-10, 1e-12}) {
-          BackendOptions b;
-          b.arkode.atol = atol;
-          runs.push_back({"arkode-erk", fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
-        }
+        for (const char* name : {"arkode-erk", "arkode-dirk", "cvode-bdf"})
+          for (double atol : {1e-10, 1e-12}) {
+            BackendOptions b;
+            b.name = name;
+            b.set_atol(atol);
+            runs.push_back({name, fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
+          }
         for (double mass : {1e-2, 1e-3})
           for (double dt : {0.02, 0.005, 0.00125}) {
             if (dt > 2.0 * mass) continue;  // explicit drag half-kick is unstable beyond 2m/b

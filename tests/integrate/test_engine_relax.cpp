@@ -4,16 +4,15 @@
 //   5. minimize() returns mechanically stable packings: force and torque
 //      balance to force_tol (recomputed with jamode::measure), Coulomb on
 //      every contact, sliding contacts on the cone.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 
-#include "support.hpp"
-#include "test_engine_support.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/force_field.hpp"
+#include "support.hpp"
+#include "test_engine_support.hpp"
 
 using namespace jamode;
 using Catch::Matchers::WithinAbs;
@@ -51,8 +50,8 @@ TEST_CASE("U never increases along an overdamped trajectory, and Coulomb holds t
   double u_prev = e.energy();
   double sens_prev = energy_sensitivity(e, system.packing(), model);
   const double u0 = u_prev;
-  double worst_rise = 0.0;       // largest U_{k+1} - U_k, relative to its allowance
-  double worst_excess = 0.0;     // largest Kt|xi| - mu f_n, relative to its allowance
+  double worst_rise = 0.0;    // largest U_{k+1} - U_k, relative to its allowance
+  double worst_excess = 0.0;  // largest Kt|xi| - mu f_n, relative to its allowance
   long steps = 0, events = 0;
   const double t_end = 200.0;
   test::run_until(*integrator, t_end, [&](const AdvanceResult& a) {
@@ -65,7 +64,7 @@ TEST_CASE("U never increases along an overdamped trajectory, and Coulomb holds t
     // outward slip rate, also <= 0), and the event maps leave U unchanged
     // (creation at zero overlap with xi = 0, breakage at zero overlap,
     // stick -> slip on the cone) or lower it (re-sticking a relative
-    // cone_margin inside). The numerical state differs from the exact one by
+    // cone_margin and stretch_margin inside). The numerical state differs from the exact one by
     // ~atol per component, which changes U by at most
     // atol * energy_sensitivity; allow 10 x that (either end of the step),
     // plus 1e-12 U for roundoff in summing U.
@@ -100,11 +99,6 @@ TEST_CASE("U never increases along an overdamped trajectory, and Coulomb holds t
   CHECK(n.stick_to_slip > 0);
   CHECK(n.slip_to_stick > 0);
   CHECK(n.chatter_holds == 0);
-  WARN("U: " << u0 << " -> " << u_prev << " in " << steps << " steps, " << events
-             << " events (creation " << n.creation << ", breakage " << n.breakage
-             << ", stick->slip " << n.stick_to_slip << ", slip->stick " << n.slip_to_stick
-             << ", neighbours " << n.neighbour_rebuilds << "); worst rise / allowance "
-             << worst_rise << ", worst Coulomb excess / allowance " << worst_excess);
 }
 
 TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") {
@@ -120,9 +114,9 @@ TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") 
   MinimizerOptions options;  // strict rule, force_tol = 1e-6
   const MinimizeResult result = minimize(
       start, model, system_options, [&] { return test::make_backend(backend); }, options);
-  INFO("status " << to_string(result.status) << " (" << result.reason << "), t_end "
-                 << result.t_end << ", " << result.stats.steps << " steps, "
-                 << result.stats.events.total() << " events");
+  INFO("status " << to_string(result.status) << " (" << result.reason << "), t_end " << result.t_end
+                 << ", " << result.stats.steps << " steps, " << result.stats.events.total()
+                 << " events");
   REQUIRE(result.status == MinimizeStatus::converged);
 
   // Recomputed from the returned packing, not taken from the minimizer.
@@ -137,10 +131,11 @@ TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") 
     REQUIRE(norm(e.forces[i]) < options.force_tol * m.mean_normal_force);
     REQUIRE(std::fabs(e.torques[i]) < options.force_tol * m.mean_normal_force);
   }
-  // Coulomb on every contact; sliding contacts on the cone.
+  // Coulomb on every contact; sliding contacts on the cone. 1e-9 relative:
+  // the minimizer puts sliding contacts onto the cone at the end (roundoff
+  // ~1e-16 relative), and sticking ones are inside by root location.
   const ContactLaw law = model.contact_law(mu);
   int sliding = 0;
-  double worst_off_cone = 0.0;
   for (std::size_t c = 0; c < result.packing.contacts.size(); ++c) {
     const Contact& k = result.packing.contacts[c];
     const double fn = e.contacts[c].force.fn;
@@ -148,15 +143,74 @@ TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") 
     CHECK(kt_xi <= law.mu * fn * (1 + 1e-9));
     if (k.sliding) {
       ++sliding;
-      worst_off_cone = std::max(worst_off_cone, std::fabs(kt_xi - law.mu * fn) / (law.mu * fn));
       CHECK_THAT(kt_xi, WithinRel(law.mu * fn, 1e-9));
     }
   }
+  INFO(result.stats.steps << " steps, U/N " << m.energy_per_disk << ", rel force "
+                          << m.rel_force_residual << ", rel torque " << m.rel_torque_residual
+                          << ", " << sliding << " sliding");
   if (mu == 0.0) CHECK(sliding == 0);
-  WARN(n_disks << " disks, phi " << phi << ", mu " << mu << ": " << result.stats.steps
-               << " steps, " << result.stats.events.total() << " events, t_end " << result.t_end
-               << ", U/N " << m.energy_per_disk << ", rel force " << m.rel_force_residual
-               << ", rel torque " << m.rel_torque_residual << ", " << sliding
-               << " sliding, worst off-cone " << worst_off_cone << ", wall "
-               << result.stats.wall_seconds << " s");
+}
+
+TEST_CASE("solver statistics are cumulative over event restarts", "[engine]") {
+  const std::string backend = GENERATE(from_range(test::engine_backends()));
+  CAPTURE(backend);
+  DiskSystemOptions system_options;
+  if (!test::backend_traits(backend).overdamped) system_options.dynamics = Dynamics::inertial;
+  DiskSystem system(test::random_packing(32, 0.86, 3, 0.5), ModelParams{}, system_options);
+  auto integrator = test::make_backend(backend);
+  integrator->initialize(system, 0.0);
+  const SolverStats s0 = integrator->stats();
+  CHECK(s0.steps == 0);
+  CHECK(s0.events.total() == 0);
+
+  SolverStats prev = s0;
+  long calls = 0, event_returns = 0;
+  bool monotone = true;
+  test::run_until(*integrator, 20.0, [&](const AdvanceResult& a) {
+    ++calls;
+    if (a.status == AdvanceStatus::event) ++event_returns;
+    const SolverStats s = integrator->stats();
+    monotone = monotone && s.steps >= prev.steps && s.failed_steps >= prev.failed_steps &&
+               s.rhs_evals >= prev.rhs_evals && s.root_evals >= prev.root_evals &&
+               s.restarts >= prev.restarts && s.resizes >= prev.resizes &&
+               s.events.creation >= prev.events.creation &&
+               s.events.breakage >= prev.events.breakage &&
+               s.events.stick_to_slip >= prev.events.stick_to_slip &&
+               s.events.slip_to_stick >= prev.events.slip_to_stick &&
+               s.events.neighbour_rebuilds >= prev.events.neighbour_rebuilds;
+    // Every event stop restarts the backend exactly once.
+    if (a.status == AdvanceStatus::event)
+      monotone = monotone && s.restarts + s.resizes == prev.restarts + prev.resizes + 1;
+    prev = s;
+  });
+  const SolverStats s = integrator->stats();
+  INFO(calls << " calls, " << event_returns << " event stops; steps " << s.steps << ", failed "
+             << s.failed_steps << ", rhs " << s.rhs_evals << ", roots " << s.root_evals
+             << ", restarts " << s.restarts << ", resizes " << s.resizes);
+  CHECK(monotone);
+  CHECK(event_returns > 50);
+  // Several roots may be handled at one stop, so kinds add up to at least the stops.
+  CHECK(s.events.total() >= event_returns);
+  const EventCounts& n = system.event_counts();
+  CHECK(s.events.creation == n.creation);
+  CHECK(s.events.breakage == n.breakage);
+  CHECK(s.events.stick_to_slip == n.stick_to_slip);
+  CHECK(s.events.slip_to_stick == n.slip_to_stick);
+  CHECK(s.events.neighbour_rebuilds == n.neighbour_rebuilds);
+  CHECK(s.restarts + s.resizes == event_returns);
+  // Contacts come and go, so some restarts must have resized the state.
+  CHECK(s.resizes > 0);
+  CHECK(s.rhs_evals == system.rhs_evaluations());
+  CHECK(s.root_evals == system.root_evaluations());
+  if (backend == "arkode-erk") {
+    // One internal step per advance() in ARK_ONE_STEP mode, counted across
+    // every Reset and Resize.
+    CHECK(s.steps == calls);
+    // Dormand-Prince has 7 stages, the first reusable (FSAL): at least 6 new
+    // right-hand sides per attempted step.
+    CHECK(s.rhs_evals >= 6 * (s.steps + s.failed_steps));
+    // Roots are evaluated at least once per step.
+    CHECK(s.root_evals >= s.steps);
+  }
 }

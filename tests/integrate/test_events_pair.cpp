@@ -19,11 +19,11 @@
 // component, which moves the root by atol / |dg/dt| (g in length units).
 // Event-time tolerances are 10 x the sum of the two.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 #include <vector>
 
+#include "jamode/core/error.hpp"
 #include "test_engine_support.hpp"
 
 using namespace jamode;
@@ -107,9 +107,8 @@ TEST_CASE("two overlapping disks relax apart as delta0 exp(-2 K t / (b_n sigma))
   integrator->initialize(system, 0.0);
   const double rate = 2.0 / kRelaxSigma;  // 2 K / (b_n sigma)
   for (double t : {0.25, 0.5, 1.0, 2.0, 4.0}) {
-    const long calls = test::run_until(*integrator, t, [](const AdvanceResult& a) {
-      REQUIRE(a.status != AdvanceStatus::event);
-    });
+    const long calls = test::run_until(
+        *integrator, t, [](const AdvanceResult& a) { REQUIRE(a.status != AdvanceStatus::event); });
     REQUIRE(calls > 0);
     REQUIRE(integrator->time() == t);
     const Packing& p = system.packing();
@@ -155,9 +154,8 @@ TEST_CASE("a contact pulled apart breaks at the closed-form time", "[engine][eve
   long calls = 0;
   for (double f : {0.25, 0.5, 0.75}) {
     const double t = f * t_break;
-    calls += test::run_until(*integrator, t, [](const AdvanceResult& r) {
-      REQUIRE(r.status != AdvanceStatus::event);
-    });
+    calls += test::run_until(
+        *integrator, t, [](const AdvanceResult& r) { REQUIRE(r.status != AdvanceStatus::event); });
     CHECK_THAT(kRelaxSigma - test::distance(system.packing(), 0, 1),
                WithinAbs(delta_exact(t), 10 * tol.atol));
     // The driven disk moves exactly linearly (ERK integrates a constant exactly).
@@ -255,9 +253,8 @@ TEST_CASE("two disks driven together touch at t* = (r0 - sigma) / v_rel", "[engi
   // Keep pushing: the overlap grows as v_rel (t - t*), head-on so xi stays 0,
   // and no further event happens.
   const double t_end = t_touch + 0.2;
-  test::run_until(*integrator, t_end, [](const AdvanceResult& a) {
-    REQUIRE(a.status != AdvanceStatus::event);
-  });
+  test::run_until(*integrator, t_end,
+                  [](const AdvanceResult& a) { REQUIRE(a.status != AdvanceStatus::event); });
   REQUIRE(system.contacts().size() == 1);
   CHECK_THAT(sigma - test::distance(system.packing(), 0, 1),
              WithinAbs(v_rel * (t_end - t_touch), 1e-12));
@@ -273,21 +270,23 @@ TEST_CASE("imposed tangential motion: stick, slip at the cone, re-stick on rever
   // constant centre distance, without spin.
   const std::string variant = GENERATE(as<std::string>{}, "spin", "orbit");
   CAPTURE(backend, variant);
-  const double fn = 1.0 - kSlipR0;              // K (1 - r0 / sigma), sigma = 1
+  const double fn = 1.0 - kSlipR0;               // K (1 - r0 / sigma), sigma = 1
   const double kt = ModelParams{}.k_tangential;  // 1/3
   const double cone = kSlipMu * fn / kt;         // 0.015
   const double w0 = kSlipRate;
   // Sticking from xi = 0 at rate w0: Kt |xi| = mu f_n at t_s = mu f_n / (Kt w0).
   const double t_slip = cone / w0;  // 1.5
   // Sliding keeps xi = +cone (f_n constant) until w changes sign at t_rev;
-  // then it sticks at xi = cone (1 - cone_margin) and decreases at -w0 until
-  // xi = -cone: the second slip at t_rev + (2 - cone_margin) cone / w0.
-  const double margin = DiskSystemOptions{}.cone_margin;
-  const double t_slip2 = kReverse + (2.0 - margin) * cone / w0;  // 6
+  // then it re-sticks just inside, at xi_0 = cone (1 - cone_margin) -
+  // stretch_margin, and decreases at -w0 until xi = -cone: the second slip at
+  // t_rev + (xi_0 + cone) / w0.
+  const DiskSystemOptions defaults;
+  const double restuck = cone * (1.0 - defaults.cone_margin) - defaults.stretch_margin;
+  const double t_slip2 = kReverse + (restuck + cone) / w0;  // 6
   auto xi_exact = [&](double t) {
     if (t < t_slip) return w0 * t;
     if (t < kReverse) return cone;
-    if (t < t_slip2) return cone * (1.0 - margin) - w0 * (t - kReverse);
+    if (t < t_slip2) return restuck - w0 * (t - kReverse);
     return -cone;
   };
 
@@ -357,4 +356,25 @@ TEST_CASE("imposed tangential motion: stick, slip at the cone, re-stick on rever
     CHECK(s.resizes == 0);
     CHECK(s.steps == calls);
   }
+}
+
+TEST_CASE("engine options name the bad field", "[engine]") {
+  using Catch::Matchers::Contains;
+  ChatterOptions chatter;
+  chatter.max_events = 0;
+  CHECK_THROWS_WITH(chatter.validate(), Contains("chatter.max_events"));
+  chatter = ChatterOptions{};
+  chatter.first_hold = -1.0;
+  CHECK_THROWS_WITH(chatter.validate(), Contains("chatter.first_hold"));
+  // A drive must name an existing disk and a velocity.
+  DiskSystemOptions options;
+  options.drives = {Drive{7, &at_rest, nullptr}};
+  const Packing pair = test::pair_packing(1.0, 1.0, {5.0, 5.0}, {6.0, 5.0}, 0.5);
+  CHECK_THROWS_AS(DiskSystem(pair, ModelParams{}, options), ConfigError);
+  options.drives = {Drive{0, nullptr, nullptr}};
+  CHECK_THROWS_WITH(DiskSystem(pair, ModelParams{}, options), Contains("drive 0"));
+  ArkodeOptions arkode;
+  arkode.atol = -1.0;
+  CHECK_THROWS_WITH(ArkodeIntegrator(arkode), Contains("atol"));
+  CHECK_THROWS_AS(test::make_backend("no-such-backend"), std::invalid_argument);
 }

@@ -279,7 +279,7 @@ TEST_CASE("Jacobian rejects the inertial model", "[jacobian][system]") {
 
 // Timing of evaluate() against one rhs() call (hidden: run with
 // `jamode_tests "[jacobian_timing]"`).
-TEST_CASE("Jacobian evaluation cost", "[.][jacobian_timing]") {
+TEST_CASE("Jacobian evaluation cost", "[.][slow][jacobian_timing]") {
   for (const int n_disks : {128, 512}) {
     GenerateOptions o;
     o.n_disks = n_disks;
