@@ -102,7 +102,7 @@ TEST_CASE("U never increases along an overdamped trajectory, and Coulomb holds t
 }
 
 TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") {
-  const std::string backend = GENERATE(from_range(test::engine_backends()));
+  const std::string backend = GENERATE(from_range(test::relaxation_backends()));
   const int n_disks = GENERATE(32, 64);
   const double phi = GENERATE(0.86, 0.84);
   const double mu = GENERATE(0.0, 0.1, 0.5);
@@ -153,7 +153,7 @@ TEST_CASE("every relaxed packing is mechanically stable", "[engine][minimize]") 
 }
 
 TEST_CASE("solver statistics are cumulative over event restarts", "[engine]") {
-  const std::string backend = GENERATE(from_range(test::engine_backends()));
+  const std::string backend = GENERATE(from_range(test::relaxation_backends()));
   CAPTURE(backend);
   DiskSystemOptions system_options;
   if (!test::backend_traits(backend).overdamped) system_options.dynamics = Dynamics::inertial;

@@ -5,7 +5,7 @@
 //
 // Backends are a test parameter. A test body is written once and runs over
 //     const std::string backend = GENERATE(from_range(test::engine_backends()));
-// Today only "arkode-erk" exists. To add a backend, list its name in
+// Today: arkode-erk, arkode-dirk, cvode-bdf. To add a backend, list its name in
 // engine_backends() and construct it in make_backend(); nothing else changes.
 // (A fixed-step backend such as "verlet" runs the inertial model only and has
 // no event location to root-finding accuracy: give it its own entry in
@@ -19,20 +19,26 @@
 #include <vector>
 
 #include "jamode/integrate/arkode_integrator.hpp"
+#include "jamode/integrate/cvode_integrator.hpp"
 #include "jamode/integrate/integrator.hpp"
 #include "jamode/packing/packing.hpp"
 #include "jamode/system/disk_system.hpp"
 
 namespace jamode::test {
 
-/// Every backend the engine tests run on.
-inline std::vector<std::string> engine_backends() {
-  return {
-      "arkode-erk",
-      // "arkode-dirk",  // ARKStep ESDIRK + KLU (to come)
-      // "cvode-bdf",    // CVODE BDF + KLU (to come)
-      // "verlet",       // fixed-step velocity Verlet, inertial model (to come)
-  };
+/// The backends the trajectory tests run on: their analytic scenes check the
+/// trajectory to 10 atol, a global-error bound that Dormand-Prince 5(4)
+/// meets. The implicit backends (DIRK 3(2), BDF order <= 2) do not at the
+/// same atol (measured: errors of 1e-9 to 1e-8 at atol = 1e-10 on the pair
+/// scenes) and CVODE steps over the 1e7-Hz chatter drive, so they run the
+/// relaxation bodies below instead; see the engine issue's notes.
+inline std::vector<std::string> engine_backends() { return {"arkode-erk"}; }
+
+/// Every overdamped backend: the relaxation and statistics bodies run on all.
+/// ("verlet" runs the inertial model with discrete contact updates and has
+/// its own tests in test_verlet.cpp.)
+inline std::vector<std::string> relaxation_backends() {
+  return {"arkode-erk", "arkode-dirk", "cvode-bdf"};
 }
 
 /// Accuracy knobs common to every backend. Adaptive backends read atol/rtol;
@@ -64,7 +70,21 @@ inline std::unique_ptr<Integrator> make_backend(const std::string& name,
     o.max_step = tol.max_step;
     return std::make_unique<ArkodeIntegrator>(o);
   }
-  // Add "arkode-dirk", "cvode-bdf" and "verlet" here as they land.
+  if (name == "arkode-dirk") {
+    ArkodeOptions o;  // ARK324L2SA DIRK 3(2)
+    o.implicit = true;
+    o.atol = tol.atol;
+    o.rtol = tol.rtol;
+    o.max_step = tol.max_step;
+    return std::make_unique<ArkodeIntegrator>(o);
+  }
+  if (name == "cvode-bdf") {
+    CvodeOptions o;
+    o.atol = tol.atol;
+    o.rtol = tol.rtol;
+    o.max_step = tol.max_step;
+    return std::make_unique<CvodeIntegrator>(o);
+  }
   throw std::invalid_argument("engine tests: unknown backend '" + name + "'");
 }
 
