@@ -6,7 +6,9 @@
 
 namespace jamode {
 
-std::vector<std::string> backend_names() { return {"arkode-erk", "arkode-dirk", "cvode-bdf", "verlet"}; }
+std::vector<std::string> backend_names() {
+  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "verlet", "fire"};
+}
 
 void BackendOptions::validate() const {
   const auto names = backend_names();
@@ -18,6 +20,7 @@ void BackendOptions::validate() const {
   arkode.validate();
   cvode.validate();
   verlet.validate();
+  fire.validate();
 }
 
 double BackendOptions::atol() const {
@@ -27,7 +30,8 @@ double BackendOptions::atol() const {
 }
 
 Dynamics dynamics_of(const BackendOptions& options) {
-  return options.name == "verlet" ? Dynamics::inertial : Dynamics::overdamped;
+  return options.name == "verlet" || options.name == "fire" ? Dynamics::inertial
+                                                            : Dynamics::overdamped;
 }
 
 DiskSystemOptions system_options_for(const BackendOptions& options, DiskSystemOptions base) {
@@ -43,6 +47,11 @@ IntegratorFactory make_integrator_factory(const BackendOptions& options) {
     return [verlet]() -> std::unique_ptr<Integrator> {
       return std::make_unique<VerletIntegrator>(verlet);
     };
+  }
+  if (options.name == "fire") {
+    const FireOptions fire = options.fire;
+    return
+        [fire]() -> std::unique_ptr<Integrator> { return std::make_unique<FireIntegrator>(fire); };
   }
   if (options.name == "cvode-bdf") {
     const CvodeOptions cvode = options.cvode;

@@ -6,8 +6,8 @@
 #include <sstream>
 #include <utility>
 
+#include "discrete_contacts.hpp"
 #include "jamode/core/error.hpp"
-#include "jamode/system/force_field.hpp"
 
 namespace jamode {
 
@@ -93,92 +93,27 @@ void VerletIntegrator::rebuild_neighbours(const std::vector<Vec2>& positions) {
 }
 
 bool VerletIntegrator::needs_rebuild(const std::vector<Vec2>& positions) const {
-  // A pair absent from the list was >= max diameter + skin apart at the build;
-  // while no disk has moved more than skin/2 it cannot overlap.
-  const Box& box = system_->packing().box;
-  const double limit2 = 0.25 * options_.skin * options_.skin;
-  for (std::size_t i = 0; i < positions.size(); ++i)
-    if (norm2(box.separation(positions[i], build_positions_[i])) > limit2) return true;
-  return false;
+  return discrete::moved_beyond_half_skin(system_->packing().box, positions, build_positions_,
+                                          options_.skin);
 }
 
 void VerletIntegrator::advance_stretches(double h) {
   // dxi = h w at the midpoint of the step: half-step velocities and the
   // geometry at x + (h/2) v', so the update is second order.
-  const Packing& p = system_->packing();
-  advanced_xi_.resize(now_.contacts.size());
-  for_each_contact(
-      p.box, p.diameters, now_.contacts, law_,
-      [&](std::int32_t i) { return midpoint_[static_cast<std::size_t>(i)]; },
-      [](std::size_t) { return 0.0; },  // only the geometry is used
-      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g, const PairForce&) {
-        const double w = tangential_slip_rate(g, trial_.velocity[i], trial_.velocity[j],
-                                              trial_.spin[i], trial_.spin[j]);
-        advanced_xi_[c] = now_.contacts[c].xi + h * w;
-      });
+  discrete::advance_stretches(discrete::scene_of(*system_), now_.contacts, midpoint_,
+                              trial_.velocity, trial_.spin, h, advanced_xi_);
 }
 
 void VerletIntegrator::find_contacts(EventCounts& events) {
-  // trial_.contacts := pairs overlapping at trial_.position. Both lists are
-  // sorted by (i, j), so a merge carries each surviving contact's stretch
-  // (advanced_xi_) and sliding flag over; new contacts start at xi = 0.
-  const Packing& p = system_->packing();
-  const std::vector<Contact>& old = now_.contacts;
-  std::vector<Contact>& out = trial_.contacts;
-  out.clear();
-  std::size_t k = 0;
-  for (const CandidatePair& pair : neighbours_) {
-    while (k < old.size() && (old[k].i < pair.i || (old[k].i == pair.i && old[k].j < pair.j))) {
-      ++events.breakage;  // not even a neighbour any more
-      ++k;
-    }
-    const bool existed = k < old.size() && old[k].i == pair.i && old[k].j == pair.j;
-    const double r = norm(p.box.separation(trial_.position[pair.i], trial_.position[pair.j]));
-    if (r < p.mean_diameter(pair.i, pair.j)) {
-      if (existed) {
-        out.push_back(Contact{pair.i, pair.j, frictional_ ? advanced_xi_[k] : 0.0, old[k].sliding});
-      } else {
-        ++events.creation;
-        out.push_back(Contact{pair.i, pair.j, 0.0, false});
-      }
-    } else if (existed) {
-      ++events.breakage;
-    }
-    if (existed) ++k;
-  }
-  events.breakage += static_cast<std::int64_t>(old.size() - k);
+  // trial_.contacts := pairs overlapping at trial_.position; surviving
+  // contacts carry their stretch (advanced_xi_) and sliding flag over.
+  discrete::follow_geometry(discrete::scene_of(*system_), neighbours_, now_.contacts, advanced_xi_,
+                            trial_.position, trial_.contacts, events);
 }
 
 void VerletIntegrator::reset_and_compute_forces(State& s, EventCounts& events) {
-  // The Coulomb reset needs f_n at the new positions, which this pass forms
-  // anyway; it is part of the step (the paper's rule), done once per step by
-  // the integrator itself, so no force evaluation elsewhere changes xi.
-  const Packing& p = system_->packing();
-  std::fill(s.force.begin(), s.force.end(), Vec2{});
-  std::fill(s.torque.begin(), s.torque.end(), 0.0);
-  for_each_contact(
-      p.box, p.diameters, s.contacts, law_,
-      [&](std::int32_t i) { return s.position[static_cast<std::size_t>(i)]; },
-      [&](std::size_t c) { return s.contacts[c].xi; },
-      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
-          const PairForce& unprojected) {
-        PairForce f = unprojected;
-        if (frictional_) {
-          Contact& contact = s.contacts[c];
-          const bool slide = law_.k_tangential * std::fabs(contact.xi) > law_.mu * f.fn;
-          if (slide) {
-            contact.xi = std::copysign(law_.mu * f.fn / law_.k_tangential, contact.xi);
-            f = pair_force(law_, g, contact.xi);
-          }
-          if (slide && !contact.sliding) ++events.stick_to_slip;
-          if (!slide && contact.sliding) ++events.slip_to_stick;
-          contact.sliding = slide;
-        }
-        s.force[i] += f.force_i;
-        s.force[j] -= f.force_i;
-        s.torque[i] += f.torque;
-        s.torque[j] += f.torque;
-      });
+  discrete::reset_and_compute_forces(discrete::scene_of(*system_), s.position, s.contacts, s.force,
+                                     s.torque, events);
   ++force_evals_;
 }
 

@@ -7,6 +7,7 @@
 
 #include "jamode/integrate/arkode_integrator.hpp"
 #include "jamode/integrate/cvode_integrator.hpp"
+#include "jamode/integrate/fire_integrator.hpp"
 #include "jamode/integrate/verlet_integrator.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/disk_system.hpp"
@@ -18,6 +19,7 @@ struct BackendOptions {
   ArkodeOptions arkode;
   CvodeOptions cvode;
   VerletOptions verlet;
+  FireOptions fire;  ///< a minimizer, not the dynamics: callers label its packings
   /// Sets the absolute tolerance of every adaptive backend.
   void set_atol(double atol) {
     arkode.atol = atol;
@@ -31,7 +33,7 @@ struct BackendOptions {
 /// Names accepted by --integrator.
 std::vector<std::string> backend_names();
 
-/// The model a backend integrates (verlet runs the inertial model).
+/// The model a backend integrates (verlet and fire run the inertial model).
 Dynamics dynamics_of(const BackendOptions& options);
 
 /// DiskSystem options that suit a backend: its model, and for ARKODE a
