@@ -4,7 +4,8 @@
 // Scenes: N = 32, 128 (and 512 with --full), mu = 0 and 0.1, phi = 0.86,
 // uniform random (overlapping) positions from seed 1. Model: overdamped for
 // arkode-erk; the inertial model with a small mass for verlet, whose m -> 0
-// limit is the overdamped flow.
+// limit is the overdamped flow; FIRE (a fast mode, not the protocol's
+// dynamics) for the cost baseline.
 //
 // Reference: arkode-erk at atol = 1e-13 under the strict rule with
 // force_tol = 1e-9, i.e. the converged endpoint of the overdamped flow.
@@ -106,6 +107,11 @@ int main(int argc, char** argv) {
             b.set_atol(atol);
             runs.push_back({name, fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
           }
+        {
+          BackendOptions b;
+          b.name = "fire";
+          runs.push_back({"fire", "default", run(start, b, 1.0, options)});
+        }
         for (double mass : {1e-2, 1e-3})
           for (double dt : {0.02, 0.005, 0.00125}) {
             if (dt > 2.0 * mass) continue;  // explicit drag half-kick is unstable beyond 2m/b

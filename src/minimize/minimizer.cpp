@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "jamode/analysis/measurements.hpp"
+#include "jamode/system/force_field.hpp"
 #include "jamode/core/error.hpp"
 
 namespace jamode {
@@ -41,30 +42,104 @@ void MinimizerOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
-Residuals residuals_of(const DiskSystem& system) {
+Residuals ResidualMonitor::operator()(const DiskSystem& system) {
   const Packing& p = system.packing();
   const ModelParams& model = system.model();
-  const Measurements m = measure(p, model);
+  const ContactLaw law = model.contact_law(p.mu);
+  const std::size_t n = p.size();
+  const std::size_t nc = p.contacts.size();
+  force_.assign(n, Vec2{});
+  torque_.assign(n, 0.0);
+  fn_.resize(nc);
+  degree_.assign(n, 0);
   Residuals r;
-  r.max_force = m.max_force_residual;
-  r.max_torque = m.max_torque_residual;
-  r.mean_normal_force = m.mean_normal_force;
-  r.rel_force = m.rel_force_residual;
-  r.rel_torque = m.rel_torque_residual;
-  r.energy_per_disk = m.energy_per_disk;
-  r.max_coulomb_excess = m.max_coulomb_excess;
-  if (system.inertial()) {
-    double k = 0.0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      k = std::max(k, 0.5 * model.mass * norm2(system.velocities()[i]) +
-                          0.5 * model.moment_of_inertia(p.diameters[i]) * system.spins()[i] *
-                              system.spins()[i]);
-    r.max_kinetic = k;
-  } else {
-    r.max_kinetic = m.max_kinetic;
+  double energy = 0.0;
+  for_each_contact(
+      p.box, p.diameters, p.contacts, law, [&](std::int32_t i) { return p.positions[i]; },
+      [&](std::size_t c) { return p.contacts[c].xi; },
+      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry&,
+          const PairForce& f) {
+        force_[i] += f.force_i;
+        force_[j] -= f.force_i;
+        torque_[i] += f.torque;
+        torque_[j] += f.torque;
+        energy += f.energy_normal + f.energy_tangential;
+        fn_[c] = f.fn;
+        if (f.fn > 0.0) {
+          ++degree_[i];
+          ++degree_[j];
+        }
+        r.max_coulomb_excess =
+            std::max(r.max_coulomb_excess, -coulomb_margin(law, f.fn, p.contacts[c].xi));
+      });
+  r.energy_per_disk = energy / static_cast<double>(n);
+
+  // Recursive rattler removal on the load-bearing network (as find_rattlers).
+  offset_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + degree_[i];
+  neighbour_.resize(static_cast<std::size_t>(offset_[n]));
+  fill_.assign(offset_.begin(), offset_.end() - 1);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (fn_[c] > 0.0) {
+      const int i = p.contacts[c].i, j = p.contacts[c].j;
+      neighbour_[fill_[i]++] = j;
+      neighbour_[fill_[j]++] = i;
+    }
+  const int min_contacts = min_contacts_for(RattlerRule::automatic, p.mu);
+  rattler_.assign(n, 0);
+  queue_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (degree_[i] < min_contacts) {
+      rattler_[i] = 1;
+      queue_.push_back(static_cast<int>(i));
+    }
+  while (!queue_.empty()) {
+    const int i = queue_.back();
+    queue_.pop_back();
+    for (int k = offset_[i]; k < offset_[i + 1]; ++k) {
+      const int j = neighbour_[k];
+      if (!rattler_[j] && --degree_[j] < min_contacts) {
+        rattler_[j] = 1;
+        queue_.push_back(j);
+      }
+    }
+  }
+  bool any_nonrattler = false;
+  for (std::size_t i = 0; i < n; ++i) any_nonrattler = any_nonrattler || !rattler_[i];
+  double fn_sum = 0.0;
+  int bearing = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const Contact& k = p.contacts[c];
+    if (fn_[c] > 0.0 && !rattler_[k.i] && !rattler_[k.j]) {
+      fn_sum += fn_[c];
+      ++bearing;
+    }
+  }
+  r.mean_normal_force = bearing > 0 ? fn_sum / bearing : 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double kinetic;
+    if (system.inertial()) {
+      kinetic = 0.5 * model.mass * norm2(system.velocities()[i]) +
+                0.5 * model.moment_of_inertia(p.diameters[i]) * system.spins()[i] *
+                    system.spins()[i];
+    } else {
+      const double omega = torque_[i] / model.rotational_drag(p.diameters[i]);
+      kinetic = 0.5 * model.mass * norm2((1.0 / model.drag) * force_[i]) +
+                0.5 * model.moment_of_inertia(p.diameters[i]) * omega * omega;
+    }
+    r.max_kinetic = std::max(r.max_kinetic, kinetic);
+    if (any_nonrattler && rattler_[i]) continue;
+    r.max_force = std::max(r.max_force, norm(force_[i]));
+    r.max_torque = std::max(r.max_torque, std::fabs(torque_[i]));
+  }
+  if (r.mean_normal_force > 0.0) {
+    r.rel_force = r.max_force / r.mean_normal_force;
+    r.rel_torque = r.max_torque / r.mean_normal_force;
   }
   return r;
 }
+
+Residuals residuals_of(const DiskSystem& system) { return ResidualMonitor{}(system); }
 
 namespace {
 
@@ -115,6 +190,7 @@ MinimizeResult minimize(const Packing& packing, const ModelParams& model,
   result.rule = options.rule;
   DiskSystem system(packing, model, system_options);
   std::unique_ptr<Integrator> integrator = make_integrator();
+  ResidualMonitor monitor;
   auto finish = [&](MinimizeStatus status, std::string reason) {
     project_sliding_onto_cones(system);
     result.status = status;
@@ -128,7 +204,7 @@ MinimizeResult minimize(const Packing& packing, const ModelParams& model,
   try {
     integrator->initialize(system, 0.0);
     for (std::int64_t step = 0;; ++step) {
-      const Residuals r = residuals_of(system);
+      const Residuals r = monitor(system);
       if (r.energy_per_disk < options.energy_floor)
         return finish(MinimizeStatus::unjammed, "U/N below energy_floor");
       // A disk system released at rest has K = 0: the inertial model is judged

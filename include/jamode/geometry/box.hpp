@@ -29,12 +29,18 @@ struct Box {
 
   double area() const { return L * L; }
 
-  /// Nearest periodic image of the separation d (SPEC section 2).
+  /// Nearest periodic image of the separation d (SPEC section 2). The
+  /// rounding is skipped when a component already lies within half a box,
+  /// which is the common case in the contact loop; the result is the same
+  /// but for ties at exactly L/2, where both images are equally near.
   Vec2 minimum_image(Vec2 d) const {
-    const double k = std::round(d.y / L);
-    d.y -= k * L;
-    d.x -= k * gamma * L;
-    d.x -= L * std::round(d.x / L);
+    const double half = 0.5 * L;
+    if (std::fabs(d.y) > half) {
+      const double k = std::round(d.y / L);
+      d.y -= k * L;
+      d.x -= k * gamma * L;
+    }
+    if (std::fabs(d.x) > half) d.x -= L * std::round(d.x / L);
     return d;
   }
 

@@ -19,6 +19,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "jamode/integrate/integrator.hpp"
 #include "jamode/packing/packing.hpp"
@@ -78,7 +79,22 @@ struct MinimizeResult {
   }
 };
 
-/// Residuals of the system's current packing (and velocities, inertial model).
+/// Residuals of the system's current packing (and velocities, inertial model),
+/// as measure() defines them, computed without allocation once its buffers
+/// are sized: the minimizer calls it after every step.
+class ResidualMonitor {
+ public:
+  Residuals operator()(const DiskSystem& system);
+
+ private:
+  std::vector<Vec2> force_;
+  std::vector<double> torque_;
+  std::vector<double> fn_;
+  std::vector<int> degree_, offset_, fill_, neighbour_, queue_;
+  std::vector<char> rattler_;
+};
+
+/// One-off residuals of a system (allocates; see ResidualMonitor).
 Residuals residuals_of(const DiskSystem& system);
 
 using IntegratorFactory = std::function<std::unique_ptr<Integrator>()>;
