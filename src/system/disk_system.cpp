@@ -386,7 +386,11 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
     if (found[root_breakage_ + c] != 0) {
       ++counts_.breakage;
       ++out.applied;
-      if (!note_event(t, cs[c].i, cs[c].j)) remove[c] = true;
+      if (!note_event(t, cs[c].i, cs[c].j)) {
+        remove[c] = true;
+      } else if (frictional_) {  // held in contact: frozen sliding, see below
+        cs[c].sliding = true;
+      }
       continue;
     }
     if (frictional_ && found[root_coulomb_ + c] != 0) {
@@ -403,7 +407,14 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
         k.sliding = false;
         k.xi = s * inside_cone(cone);  // strictly inside
       }
-      note_event(t, k.i, k.j);
+      // A held contact is frozen *sliding* on its cone: a frozen stick would
+      // let xi leave the cone for the whole hold, while the sliding mode keeps
+      // Kt|xi| = mu f_n (Coulomb) at the price of friction possibly working
+      // the wrong way for at most the hold time.
+      if (note_event(t, k.i, k.j)) {
+        k.sliding = true;
+        k.xi = s * cone;
+      }
     }
   }
   for (std::size_t i = 0; i < n_disks_; ++i)

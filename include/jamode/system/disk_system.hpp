@@ -35,7 +35,8 @@
 // Chattering: a pair with more than `chatter.max_events` events within
 // `chatter.window` time units is *held*: its mode is frozen (its root
 // functions return a constant) for a hold time that doubles with every further
-// hold of that pair. At release the pair's mode is made consistent with the
+// hold of that pair; a held contact is frozen sliding on its Coulomb cone, so
+// Coulomb holds throughout. At release the pair's mode is made consistent with the
 // geometry again (see normalize_modes). Each pair thus contributes a bounded
 // number of events per unit time, and a persistently chattering pair only
 // O(log t) of them, so no run can stall on chatter.
