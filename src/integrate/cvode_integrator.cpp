@@ -116,18 +116,27 @@ void CvodeIntegrator::check(int flag, const char* call) {
   if (flag < 0) fail(flag, call);
 }
 
-void CvodeIntegrator::harvest_counters() {
-  if (!h_->mem) return;
+namespace {
+
+// CVODE's own counters of the current solver instance, added to `s`.
+void add_cvode_counters(void* mem, SolverStats& s) {
   long steps = 0, etf = 0, ncf = 0, setups = 0, iters = 0;
-  CVodeGetNumSteps(h_->mem, &steps);
-  CVodeGetNumErrTestFails(h_->mem, &etf);
-  CVodeGetNumNonlinSolvConvFails(h_->mem, &ncf);
-  CVodeGetNumLinSolvSetups(h_->mem, &setups);
-  CVodeGetNumNonlinSolvIters(h_->mem, &iters);
-  accumulated_.steps += steps;
-  accumulated_.failed_steps += etf + ncf;
-  accumulated_.lin_setups += setups;
-  accumulated_.lin_solves += iters;
+  CVodeGetNumSteps(mem, &steps);
+  CVodeGetNumErrTestFails(mem, &etf);
+  CVodeGetNumNonlinSolvConvFails(mem, &ncf);
+  CVodeGetNumLinSolvSetups(mem, &setups);
+  CVodeGetNumNonlinSolvIters(mem, &iters);
+  s.steps += steps;
+  s.failed_steps += etf + ncf;
+  s.lin_setups += setups;
+  s.lin_solves += iters;
+}
+
+}  // namespace
+
+void CvodeIntegrator::harvest_counters() {
+  // ReInit and re-creation zero CVODE's counters: keep them first.
+  if (h_->mem) add_cvode_counters(h_->mem, accumulated_);
 }
 
 void CvodeIntegrator::set_roots() {
@@ -246,18 +255,7 @@ AdvanceResult CvodeIntegrator::advance(double t_limit) {
 
 SolverStats CvodeIntegrator::stats() const {
   SolverStats s = accumulated_;
-  if (h_->mem) {
-    long steps = 0, etf = 0, ncf = 0, setups = 0, iters = 0;
-    CVodeGetNumSteps(h_->mem, &steps);
-    CVodeGetNumErrTestFails(h_->mem, &etf);
-    CVodeGetNumNonlinSolvConvFails(h_->mem, &ncf);
-    CVodeGetNumLinSolvSetups(h_->mem, &setups);
-    CVodeGetNumNonlinSolvIters(h_->mem, &iters);
-    s.steps += steps;
-    s.failed_steps += etf + ncf;
-    s.lin_setups += setups;
-    s.lin_solves += iters;
-  }
+  if (h_->mem) add_cvode_counters(h_->mem, s);
   s.jac_evals = jac_evals_;
   if (system_) {
     s.rhs_evals = system_->rhs_evaluations();
