@@ -37,6 +37,11 @@ add_library(jamode_lib STATIC
   src/integrate/fire_integrator.cpp
   src/minimize/minimizer.cpp
   src/integrate/backends.cpp
+  src/protocols/protocol.cpp
+  src/protocols/compression.cpp
+  src/protocols/shear.cpp
+  src/protocols/rejam.cpp
+  src/protocols/ensemble.cpp
   src/analysis/measurements.cpp
   src/analysis/compare.cpp
   src/io/atomic_file.cpp
@@ -48,6 +53,7 @@ add_library(jamode_lib STATIC
   src/cli/cmd_info.cpp
   src/cli/cmd_draw.cpp
   src/cli/cmd_relax.cpp
+  src/cli/cmd_protocol.cpp
   src/cli/format.cpp
 )
 target_include_directories(jamode_lib PUBLIC

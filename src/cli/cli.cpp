@@ -34,13 +34,14 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                "jamode"};
   app.footer(kExitCodes);
   app.set_version_flag("--version", std::string("jamode ") + version);
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);
 
   cli::Context context{joined_command_line(argc, argv), out, err};
   cli::add_generate_command(app, context);
   cli::add_info_command(app, context);
   cli::add_draw_command(app, context);
   cli::add_relax_command(app, context);
+  cli::add_protocol_options(app, context);
 
   // Commands run inside parse() (CLI11 callbacks); their jamode errors pass
   // through it untouched and are told apart from parse errors here.

@@ -29,22 +29,8 @@ struct RelaxArgs {
 };
 
 void record_stats(PackingRecord& r, const MinimizeResult& m) {
+  record_solver_stats(r, m.stats);
   const SolverStats& s = m.stats;
-  r.scalars["solver_steps"] = static_cast<double>(s.steps);
-  r.scalars["solver_failed_steps"] = static_cast<double>(s.failed_steps);
-  r.scalars["solver_rhs_evals"] = static_cast<double>(s.rhs_evals);
-  r.scalars["solver_root_evals"] = static_cast<double>(s.root_evals);
-  r.scalars["solver_jac_evals"] = static_cast<double>(s.jac_evals);
-  r.scalars["solver_lin_setups"] = static_cast<double>(s.lin_setups);
-  r.scalars["solver_lin_solves"] = static_cast<double>(s.lin_solves);
-  r.scalars["solver_restarts"] = static_cast<double>(s.restarts);
-  r.scalars["solver_resizes"] = static_cast<double>(s.resizes);
-  r.scalars["events_creation"] = static_cast<double>(s.events.creation);
-  r.scalars["events_breakage"] = static_cast<double>(s.events.breakage);
-  r.scalars["events_stick_to_slip"] = static_cast<double>(s.events.stick_to_slip);
-  r.scalars["events_slip_to_stick"] = static_cast<double>(s.events.slip_to_stick);
-  r.scalars["events_neighbour_rebuilds"] = static_cast<double>(s.events.neighbour_rebuilds);
-  r.scalars["events_chatter_holds"] = static_cast<double>(s.events.chatter_holds);
   r.scalars["wall_seconds"] = s.wall_seconds;
   r.scalars["t_end"] = m.t_end;
   r.labels["stop_rule"] = to_string(m.rule);

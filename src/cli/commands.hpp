@@ -6,6 +6,9 @@
 #include <ostream>
 #include <string>
 
+#include "jamode/integrate/integrator.hpp"
+#include "jamode/io/packing_file.hpp"
+
 namespace jamode::cli {
 
 /// What every command needs besides its own options.
@@ -19,10 +22,15 @@ void add_generate_command(CLI::App& app, Context& context);
 void add_info_command(CLI::App& app, Context& context);
 void add_draw_command(CLI::App& app, Context& context);
 void add_relax_command(CLI::App& app, Context& context);
+/// The main job: --protocol and its options on the top-level app.
+void add_protocol_options(CLI::App& app, Context& context);
 
 /// JSON text of a string and of a number (null for non-finite values).
 std::string json_string(const std::string& s);
 std::string json_number(double v);
+
+/// Solver statistics as record scalars (solver_*, events_*; wall time not included).
+void record_solver_stats(PackingRecord& record, const SolverStats& stats);
 
 /// Text of a double that reads back to the same bits.
 std::string exact(double v);

@@ -919,6 +919,9 @@ struct PackingWriter::Impl {
     remove_on_destruction = file_path;
     write_root(out, file.get(), header);
     open_groups(Input(target, ""));
+    // On disk complete from the start: a run killed before its first record
+    // leaves a valid file with no packings (append mode resumes from it).
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) out.fail("(flush after creation)");
   }
 
   void open_existing() {

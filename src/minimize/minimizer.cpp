@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "jamode/analysis/measurements.hpp"
@@ -35,6 +36,7 @@ void MinimizerOptions::validate() const {
   std::ostringstream msg;
   if (!(force_tol > 0 && force_tol < 1)) msg << "force_tol must lie in (0, 1) (got " << force_tol << ")";
   else if (!(kinetic_tol > 0)) msg << "kinetic_tol must be > 0 (got " << kinetic_tol << ")";
+  else if (!(roundoff_factor >= 0 && std::isfinite(roundoff_factor))) msg << "roundoff_factor must be finite and >= 0 (got " << roundoff_factor << ")";
   else if (!(energy_floor >= 0)) msg << "energy_floor must be >= 0 (got " << energy_floor << ")";
   else if (max_steps < 1) msg << "max_steps must be >= 1 (got " << max_steps << ")";
   else if (!(max_time > 0)) msg << "max_time must be > 0 (got " << max_time << ")";
@@ -136,6 +138,10 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system) {
     r.rel_force = r.max_force / r.mean_normal_force;
     r.rel_torque = r.max_torque / r.mean_normal_force;
   }
+  // A contact force computed from positions of size up to L carries a
+  // rounding error of about eps L K / sigma (the separation is a difference
+  // of two wrapped coordinates).
+  r.roundoff_force = std::numeric_limits<double>::epsilon() * p.box.L * law.k_normal;
   return r;
 }
 
@@ -153,7 +159,13 @@ bool rule_holds(const Residuals& r, const MinimizerOptions& o, bool inertial) {
   if (!(r.mean_normal_force > 0.0)) return false;
   // Strict: balanced to force_tol relative to the mean contact force; in the
   // inertial model the disks must also have come to rest on that scale.
-  const bool balanced = r.rel_force < o.force_tol && r.rel_torque < o.force_tol;
+  // The tolerance never goes below what double precision can resolve: a
+  // jammed packing near U_tol = 1e-16 has <f_n> ~ 1e-8, and its residual
+  // cannot fall below roundoff_factor * eps L K however well it is relaxed
+  // (measured: BDF at N = 16 stalls at 1.2e-15 = 1.2 eps L K; docs/ENGINE.md).
+  const double tol = std::max(o.force_tol * r.mean_normal_force,
+                              o.roundoff_factor * r.roundoff_force);
+  const bool balanced = r.max_force < tol && r.max_torque < tol;
   if (!inertial) return balanced;
   const double v_scale = o.force_tol * r.mean_normal_force;
   return balanced && r.max_kinetic < 0.5 * v_scale * v_scale;

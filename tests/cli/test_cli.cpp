@@ -10,6 +10,12 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/io/packing_file.hpp"
 
 #include "support.hpp"
 #include "jamode/cli/cli.hpp"
@@ -56,7 +62,7 @@ TEST_CASE("help documents the commands and the exit codes", "[cli]") {
   CHECK_THAT(g.out, Contains("--placement") && Contains("--phi") && Contains("--seed"));
 }
 
-TEST_CASE("generate, info and draw work together", "[cli]") {
+TEST_CASE("generate - info and draw work together", "[cli]") {
   const std::string h5 = test::temp_path("cli_ok.h5");
   const std::string svg = test::temp_path("cli_ok.svg");
   Run r = jamode_cli({"generate", "--N", "32", "--phi", "0.86", "--seed", "4", "--out", h5});
@@ -80,7 +86,7 @@ TEST_CASE("generate, info and draw work together", "[cli]") {
   CHECK(r.code == 0);
 }
 
-TEST_CASE("bad generate options exit 2, name the problem and write nothing", "[cli]") {
+TEST_CASE("bad generate options exit 2 - name the problem and write nothing", "[cli]") {
   struct Case {
     std::vector<std::string> args;
     std::string message;
@@ -125,7 +131,7 @@ TEST_CASE("an unwritable output path exits 2 and names the path", "[cli]") {
   CHECK_THAT(r.err, Contains("is a directory"));
 }
 
-TEST_CASE("missing, empty, truncated and foreign input files exit 2", "[cli]") {
+TEST_CASE("missing - empty - truncated and foreign input files exit 2", "[cli]") {
   const std::string good = test::temp_path("cli_good.h5");
   REQUIRE(jamode_cli({"generate", "--N", "16", "--phi", "0.86", "--seed", "2", "--out", good})
               .code == 0);
@@ -157,4 +163,184 @@ TEST_CASE("unknown subcommands and options exit 2", "[cli]") {
   CHECK(jamode_cli({"frobnicate"}).code == 2);
   CHECK(jamode_cli({"info", "--bogus", "x.h5"}).code == 2);
   CHECK(jamode_cli({}).code == 2);
+}
+
+// ---- jamode --protocol ------------------------------------------------------
+
+namespace {
+
+/// A small protocol run: N = 16, dense start and coarse steps (seconds each).
+std::vector<std::string> small_run(const std::string& protocol, const std::string& out) {
+  return {"--protocol", protocol, "--phi0", "0.5", "--dphi", "1e-3", "--dgamma", "1e-3",
+          "--out",      out,      "--quiet"};
+}
+
+std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+/// Records by id, as read back (state and every stored scalar but wall time).
+std::map<std::string, PackingRecord> records_of(const std::string& path) {
+  std::map<std::string, PackingRecord> m;
+  for (PackingRecord& r : read_packings(path)) m[r.id] = std::move(r);
+  return m;
+}
+
+void check_same_results(const std::string& a, const std::string& b) {
+  const auto ra = records_of(a), rb = records_of(b);
+  REQUIRE(ra.size() == rb.size());
+  for (const auto& [id, x] : ra) {
+    INFO("packing " << id);
+    REQUIRE(rb.count(id));
+    const PackingRecord& y = rb.at(id);
+    CHECK(x.status == y.status);
+    REQUIRE(x.packing.positions.size() == y.packing.positions.size());
+    for (std::size_t i = 0; i < x.packing.positions.size(); ++i) {
+      CHECK(x.packing.positions[i].x == y.packing.positions[i].x);
+      CHECK(x.packing.positions[i].y == y.packing.positions[i].y);
+    }
+    CHECK(x.packing.angles == y.packing.angles);
+    CHECK(x.packing.box.L == y.packing.box.L);
+    CHECK(x.packing.box.gamma == y.packing.box.gamma);
+    REQUIRE(x.packing.contacts.size() == y.packing.contacts.size());
+    for (std::size_t c = 0; c < x.packing.contacts.size(); ++c) {
+      CHECK(x.packing.contacts[c].xi == y.packing.contacts[c].xi);
+      CHECK(x.packing.contacts[c].sliding == y.packing.contacts[c].sliding);
+    }
+    for (const auto& [name, v] : x.scalars) {
+      if (name.find("wall") != std::string::npos) continue;
+      INFO(name);
+      REQUIRE(y.scalars.count(name));
+      CHECK((v == y.scalars.at(name) || (std::isnan(v) && std::isnan(y.scalars.at(name)))));
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("protocol compress writes one record per seed with its status and statistics",
+          "[cli][protocol]") {
+  const std::string out = test::temp_path("cli_compress.h5");
+  const Run r = jamode_cli(plus(small_run("compress", out), {"--seed", "2", "--count", "2",
+                                                              "--jobs", "2"}));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto records = records_of(out);
+  REQUIRE(records.size() == 2);
+  REQUIRE(records.count("000002"));
+  REQUIRE(records.count("000003"));
+  for (const auto& [id, rec] : records) {
+    INFO(id << ": " << rec.status);
+    CHECK(rec.protocol == "compress");
+    CHECK(rec.status != "failed");
+    CHECK(rec.labels.at("stop_rule") == "strict");
+    CHECK(rec.labels.at("integrator") == "cvode-bdf");
+    CHECK(rec.scalars.at("minimizations") > 0);
+    CHECK(rec.scalars.at("solver_rhs_evals") > 0);
+    CHECK(rec.scalars.at("wall_seconds") > 0);
+    CHECK(rec.scalars.at("certification_done") == 1.0);
+    CHECK(rec.scalars.at("phi_J") == Approx(packing_fraction(rec.packing)).epsilon(1e-15));
+  }
+  const FileHeader h = read_header(out);
+  CHECK(h.parameters.at("protocol") == "compress");
+  CHECK(h.parameters.at("dphi") == "0.001");
+
+  // --jobs 1 gives the same results as --jobs 2.
+  const std::string one = test::temp_path("cli_compress_jobs1.h5");
+  REQUIRE(jamode_cli(plus(small_run("compress", one), {"--seed", "2", "--count", "2"})).code ==
+          0);
+  check_same_results(out, one);
+
+  // Protocol B on that file: one record per jammed source, with the comparison.
+  const std::string b = test::temp_path("cli_b.h5");
+  const Run rb = jamode_cli(
+      {"--protocol", "B", "--input", out, "--out", b, "--delta-gamma", "1e-9", "--B-max-strain", "3e-7", "--quiet"});
+  INFO(rb.err);
+  REQUIRE(rb.code == 0);
+  for (const auto& [id, rec] : records_of(b)) {
+    INFO(id << ": " << rec.status << " " << rec.labels.at("reason"));
+    CHECK(rec.protocol == "B");
+    CHECK(rec.labels.at("source_id") == id);
+    if (rec.status != "failed") {
+      CHECK(rec.scalars.count("same_network"));
+      CHECK(rec.scalars.count("delta_r"));
+      CHECK(rec.scalars.count("delta_sigma_hat_xy"));
+    }
+  }
+  // A needs shear-jammed packings: a compression file has none.
+  const Run ra = jamode_cli({"--protocol", "A", "--input", out, "--out",
+                             test::temp_path("cli_a.h5"), "--quiet"});
+  CHECK(ra.code == 2);
+  CHECK_THAT(ra.err, Contains("no shear-jammed packing"));
+  CHECK_FALSE(exists(test::temp_path("cli_a.h5")));
+}
+
+TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cli][protocol]") {
+  const std::string out = test::temp_path("cli_resume.h5");
+  // The first run is killed (SIGINT) after its first packing or so.
+  const std::string command = std::string("timeout -s INT 12 ") + JAMODE_BINARY +
+                              " --protocol compress --phi0 0.5 --dphi 1e-3 --count 3 --seed 2"
+                              " --quiet --out " + out;
+  const int status = std::system(command.c_str());
+  CHECK(status != 0);  // interrupted
+  std::size_t kept = 0;
+  if (exists(out)) kept = read_packings(out).size();  // readable: no half-written record
+  CHECK(kept < 3);
+  const Run r = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                            "--count", "3", "--seed", "2", "--out", out});
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  if (kept > 0) CHECK_THAT(r.out, Contains("resuming, " + std::to_string(kept) + " of 3"));
+  CHECK(read_packings(out).size() == 3);
+  // Nothing left to do: the file is unchanged by a third run.
+  const Run again = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                                "--count", "3", "--seed", "2", "--out", out});
+  CHECK(again.code == 0);
+  CHECK_THAT(again.out, Contains("resuming, 3 of 3"));
+  // Other parameters are refused, naming the one that differs.
+  const Run other = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "2e-3",
+                                "--count", "3", "--seed", "2", "--out", out});
+  CHECK(other.code == 2);
+  CHECK_THAT(other.err, Contains("dphi"));
+}
+
+TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no output",
+          "[cli][protocol]") {
+  const std::string out = test::temp_path("cli_bad.h5");
+  struct Case {
+    std::vector<std::string> args;
+    const char* names;
+  };
+  const std::vector<Case> cases = {
+      {{"--protocol", "stretch"}, "--protocol"},
+      {{"--protocol", "compress", "--N", "15"}, "N"},
+      {{"--protocol", "compress", "--mu", "-1"}, "--mu"},
+      {{"--protocol", "compress", "--count", "0"}, "--count"},
+      {{"--protocol", "compress", "--jobs", "0"}, "--jobs"},
+      {{"--protocol", "compress", "--dphi", "0"}, "dphi"},
+      {{"--protocol", "shear", "--phi-t", "1.2"}, "phi_t"},
+      {{"--protocol", "shear", "--gamma-max", "-1"}, "gamma_max"},
+      {{"--protocol", "compress", "--u-tol", "0"}, "u_tol"},
+      {{"--protocol", "compress", "--stop", "soon"}, "--stop"},
+      {{"--protocol", "compress", "--integrator", "euler"}, "--integrator"},
+      {{"--protocol", "compress", "--atol", "-1"}, "atol"},
+      {{"--protocol", "A"}, "--input"},
+      {{"--protocol", "B", "--input", "/nonexistent/file.h5"}, "file.h5"},
+      {{"--protocol", "compress", "--input", "x.h5"}, "--input"},
+      {{"--protocol", "compress", "generate"}, ""},
+  };
+  for (const Case& c : cases) {
+    const Run r = jamode_cli(plus(c.args, {"--out", out}));
+    INFO(r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Contains(c.names));
+    CHECK_FALSE(exists(out));
+  }
+  // A file that is not HDF5.
+  const std::string junk = test::temp_path("cli_junk.h5");
+  { std::ofstream(junk) << "not a packing file\n"; }
+  const Run r = jamode_cli({"--protocol", "B", "--input", junk, "--out", out});
+  CHECK(r.code == 2);
+  CHECK_FALSE(exists(out));
 }

@@ -35,6 +35,10 @@ const char* to_string(StopRule rule);
 struct MinimizerOptions {
   StopRule rule = StopRule::strict;
   double force_tol = 1e-6;      ///< strict rule: relative force and torque residual
+  /// Strict rule: the force and torque tolerances never go below
+  /// roundoff_factor * eps * L * K, the rounding error of a contact force
+  /// (reached near U_tol, where <f_n> ~ 1e-8; see Residuals::roundoff_force).
+  double roundoff_factor = 4.0;
   double kinetic_tol = 1e-20;   ///< paper rule: K_max
   double energy_floor = 1e-20;  ///< stop when U/N falls below this (unjammed)
   std::int64_t max_steps = 20'000'000;
@@ -64,6 +68,7 @@ struct Residuals {
   double max_kinetic = 0;      ///< K_max (overdamped velocities, or the state's own)
   double energy_per_disk = 0;  ///< U / N
   double max_coulomb_excess = 0;
+  double roundoff_force = 0;   ///< eps L K: rounding error of one contact force
 };
 
 struct MinimizeResult {

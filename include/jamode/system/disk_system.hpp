@@ -57,7 +57,7 @@ enum class Dynamics { overdamped, inertial };
 
 struct ChatterOptions {
   int max_events = 8;        ///< events of one pair tolerated within `window`
-  double window = 1e-6;      ///< time window for counting a pair's events
+  double window = 1.0;       ///< time window for counting a pair's events
   double first_hold = 1e-6;  ///< length of a pair's first hold; doubles after
   void validate() const;
 };

@@ -1,0 +1,55 @@
+// Isotropic compression at fixed gamma (SPEC 6.1, compression jamming "CJ").
+//
+// One step dphi scales the box and the positions affinely with diameters
+// fixed, L' = L sqrt(phi / phi'), phi' = phi + dphi (SPEC 2; the paper grows
+// the diameters instead, which is the same up to the length unit); angles
+// and tangential stretches are left as they are. Each step is followed by a
+// minimization and judged by the shared bisection (bisection.hpp): accept
+// below U_tol, revert and halve above 2 U_tol, stop in between at phi_J.
+// The start is random sequential addition at phi0 = 0.3 (no overlaps, U = 0).
+#pragma once
+
+#include <functional>
+#include <limits>
+
+#include "jamode/packing/generate.hpp"
+#include "jamode/protocols/protocol.hpp"
+
+namespace jamode {
+
+/// The affine compression step from phi to phi + dphi at fixed gamma.
+void compress_packing(Packing& packing, double dphi);
+
+struct CompressionOptions {
+  GenerateOptions start = rsa_start();  ///< N, mu, seed; phi = phi0 = 0.3, placement rsa
+  double dphi = 1e-4;                   ///< initial step
+  /// Compression that reaches this unjammed is a failure (no bidisperse disk
+  /// packing stays unjammed there).
+  double phi_max = 0.95;
+  void validate() const;
+  static GenerateOptions rsa_start() {
+    GenerateOptions g;
+    g.phi = 0.3;
+    g.placement = Placement::rsa;
+    return g;
+  }
+};
+
+/// Called with every accepted state of a compression, its phi and the next step.
+using CompressionObserver = std::function<void(const Packing&, double phi, double dphi)>;
+
+/// The bisection run of a compression from `start` (accepted: U/N <= U_tol),
+/// stopping at jamming or at `phi_limit` (landed on exactly).
+BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
+                                                 double dphi, double phi_limit,
+                                                 const Relaxer& relaxer,
+                                                 const JammingOptions& options,
+                                                 SolverStats& stats,
+                                                 const CompressionObserver& observer = {});
+
+/// Compression jamming of one seed: RSA at phi0, compress to phi_J, certify.
+ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,
+                               const JammingOptions& jamming,
+                               const CompressionObserver& observer = {});
+
+}  // namespace jamode

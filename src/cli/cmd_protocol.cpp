@@ -1,0 +1,605 @@
+// jamode --protocol compress|shear|A|B: the main job (SPEC 6).
+//
+// One record per packing in an HDF5 file (docs/FORMAT.md), flushed when the
+// packing finishes; rerunning the same command resumes, skipping the packings
+// already in the file. Packings are independent (a seed each, or a source
+// packing each) and run on --jobs threads with the same results as one.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/io/atomic_file.hpp"
+#include "jamode/io/packing_file.hpp"
+#include "jamode/protocols/compression.hpp"
+#include "jamode/protocols/ensemble.hpp"
+#include "jamode/protocols/rejam.hpp"
+#include "jamode/protocols/shear.hpp"
+
+namespace jamode::cli {
+
+namespace {
+
+struct ProtocolArgs {
+  std::string protocol;
+  int n_disks = 16;
+  double mu = 0.1;
+  std::uint64_t seed = 1;
+  int count = 1;
+  CompressionOptions compression;
+  double phi_t = 0.80;
+  double phi_t_offset = std::numeric_limits<double>::quiet_NaN();
+  double dgamma = 1e-4;
+  double gamma_max = 1.0;
+  ProtocolBOptions b;
+  JammingOptions jamming;
+  bool no_certify = false;
+  // The protocols' default backend is cvode-bdf: jammed packings near U_tol
+  // have <f_n> ~ 1e-8, and explicit RK floors its force residual at the
+  // tolerance (stability-limited steps), never reaching the strict rule
+  // there, while BDF converges in a few steps (docs/ENGINE.md).
+  BackendOptions backend = [] {
+    BackendOptions options;
+    options.name = "cvode-bdf";
+    return options;
+  }();
+  double atol = ArkodeOptions{}.atol;
+  ModelParams model;
+  MinimizerOptions minimizer;
+  std::string stop = "strict";
+  std::string input;
+  std::string out;
+  bool overwrite = false;
+  int jobs = 1;
+  bool quiet = false;
+};
+
+// ---- interruption: a killed run keeps every finished packing -------------
+//
+// SIGINT and SIGTERM end the process at once unless a record is being
+// written; then they end it right after that write (the file is flushed
+// after every record, so what is on disk is a complete file).
+std::atomic<bool> g_writing{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void on_signal(int sig) {
+  if (!g_writing.load()) _exit(128 + sig);
+  g_signal.store(sig);
+}
+
+struct SignalGuard {
+  using Handler = void (*)(int);
+  Handler old_int, old_term;
+  SignalGuard() {
+    old_int = std::signal(SIGINT, on_signal);
+    old_term = std::signal(SIGTERM, on_signal);
+  }
+  ~SignalGuard() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
+
+// ---- options ---------------------------------------------------------------
+
+void validate(ProtocolArgs& a) {
+  const std::set<std::string> known = {"compress", "shear", "A", "B"};
+  if (!known.count(a.protocol))
+    throw ConfigError("--protocol must be compress, shear, A or B (got " + a.protocol + ")");
+  if (a.count < 1) throw ConfigError("--count must be >= 1 (got " + std::to_string(a.count) + ")");
+  if (a.jobs < 1) throw ConfigError("--jobs must be >= 1 (got " + std::to_string(a.jobs) + ")");
+  if (!(a.mu >= 0 && std::isfinite(a.mu)))
+    throw ConfigError("--mu must be finite and >= 0 (got " + exact(a.mu) + ")");
+  if (a.stop != "strict" && a.stop != "paper")
+    throw ConfigError("--stop must be strict or paper (got " + a.stop + ")");
+  a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
+  auto named = [](const char* option, const auto& check) {
+    try {
+      check();
+    } catch (const ConfigError& e) {
+      throw ConfigError(std::string(option) + ": " + e.what());
+    }
+  };
+  named("--force-tol/--kinetic-tol/--energy-floor/--max-steps/--max-wall",
+        [&] { a.minimizer.validate(); });
+  a.backend.set_atol(a.atol);
+  named("--integrator/--atol/--rtol/--dt", [&] { a.backend.validate(); });
+  if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
+    throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
+  a.jamming.certify = !a.no_certify;
+  named("--u-tol", [&] { a.jamming.validate(); });
+  const bool from_file = a.protocol == "A" || a.protocol == "B";
+  if (from_file && a.input.empty())
+    throw ConfigError("--protocol " + a.protocol + " needs --input, a file of " +
+                      (a.protocol == "A" ? "shear" : "compression") + "-jammed packings");
+  if (!from_file && !a.input.empty())
+    throw ConfigError("--input is for protocols A and B only");
+  a.compression.start.n_disks = a.n_disks;
+  a.compression.start.mu = a.mu;
+  a.compression.start.seed = a.seed;
+  named("--N/--mu/--phi0/--dphi/--phi-max", [&] { a.compression.validate(); });
+  if (a.protocol == "shear") {
+    ShearOptions s = {};
+    s.compression = a.compression;
+    s.phi_t = std::isnan(a.phi_t_offset) ? a.phi_t : ShearOptions::nan;
+    s.phi_t_offset = a.phi_t_offset;
+    s.dgamma = a.dgamma;
+    s.gamma_max = a.gamma_max;
+    named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { s.validate(); });
+  }
+  if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
+  if (a.out.empty()) a.out = "jamode-" + a.protocol + ".h5";
+}
+
+/// The parameters that define the run: a file made with other values cannot
+/// be resumed by this command.
+std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
+  std::map<std::string, std::string> p;
+  p["protocol"] = a.protocol;
+  p["integrator"] = a.backend.name;
+  p["atol"] = exact(a.atol);
+  p["rtol"] = exact(a.backend.arkode.rtol);
+  p["table"] = a.backend.arkode.table;
+  p["implicit_table"] = a.backend.arkode.implicit_table;
+  p["max_order"] = std::to_string(a.backend.cvode.max_order);
+  p["verlet_dt"] = exact(a.backend.verlet.dt);
+  p["mass"] = exact(a.model.mass);
+  p["stop"] = a.stop;
+  p["force_tol"] = exact(a.minimizer.force_tol);
+  p["kinetic_tol"] = exact(a.minimizer.kinetic_tol);
+  p["energy_floor"] = exact(a.minimizer.energy_floor);
+  p["max_steps"] = std::to_string(a.minimizer.max_steps);
+  p["max_wall"] = exact(a.minimizer.max_wall_seconds);
+  p["u_tol"] = exact(a.jamming.u_tol);
+  p["certify"] = a.jamming.certify ? "yes" : "no";
+  if (a.protocol == "A" || a.protocol == "B") {
+    p["input"] = a.input;
+    if (a.protocol == "B") {
+      p["delta_gamma"] = exact(a.b.delta_gamma);
+      p["B_max_strain"] = exact(a.b.max_strain);
+    }
+  } else {
+    p["N"] = std::to_string(a.n_disks);
+    p["mu"] = exact(a.mu);
+    p["phi0"] = exact(a.compression.start.phi);
+    p["dphi"] = exact(a.compression.dphi);
+    p["phi_max"] = exact(a.compression.phi_max);
+    if (a.protocol == "shear") {
+      if (std::isnan(a.phi_t_offset))
+        p["phi_t"] = exact(a.phi_t);
+      else
+        p["phi_t_offset"] = exact(a.phi_t_offset);
+      p["dgamma"] = exact(a.dgamma);
+      p["gamma_max"] = exact(a.gamma_max);
+    }
+  }
+  return p;
+}
+
+/// Seed k of an ensemble is seed + k; its record id is the seed, 6 digits.
+std::string seed_id(std::uint64_t seed) {
+  std::ostringstream s;
+  s << std::setw(6) << std::setfill('0') << seed;
+  return s.str();
+}
+
+// ---- records ---------------------------------------------------------------
+
+PackingRecord to_record(const ProtocolResult& r, const std::string& id, std::uint64_t seed,
+                        const std::string& integrator) {
+  PackingRecord rec;
+  rec.id = id;
+  rec.seed = seed;
+  rec.packing = r.packing;
+  rec.protocol = r.protocol;
+  rec.status = to_string(r.status);
+  rec.labels["reason"] = r.reason;
+  rec.labels["stop_rule"] = to_string(r.rule);
+  rec.labels["integrator"] = integrator;
+  if (integrator == "fire")
+    rec.labels["fast_mode"] =
+        "fire: finds a mechanically stable state, not the one the protocol's dynamics reaches";
+  rec.scalars["phi_J"] = r.phi_J;
+  rec.scalars["gamma_J"] = r.gamma_J;
+  rec.scalars["phi_t"] = r.phi_t;
+  rec.scalars["phi_J_compression"] = r.phi_J_compression;
+  rec.scalars["minimizations"] = static_cast<double>(r.counts.minimizations);
+  rec.scalars["bisection_halvings"] = static_cast<double>(r.counts.halvings);
+  rec.scalars["accepted_steps"] = static_cast<double>(r.counts.accepted_steps);
+  record_solver_stats(rec, r.stats);
+  rec.scalars["wall_seconds"] = r.wall_seconds;
+  const Certification& c = r.certification;
+  rec.scalars["certification_done"] = c.done ? 1.0 : 0.0;
+  if (c.done) {
+    rec.scalars["certified"] = c.certified ? 1.0 : 0.0;
+    rec.scalars["certification_U_per_N"] = c.energy_per_disk;
+    rec.scalars["certification_energy_ratio"] = c.energy_ratio;
+    rec.scalars["certification_same_network"] = c.same_network ? 1.0 : 0.0;
+    rec.labels["certification_reason"] = c.reason;
+  }
+  if (r.has_comparison) {
+    rec.scalars["same_network"] = r.comparison.same_network ? 1.0 : 0.0;
+    rec.scalars["delta_r"] = r.comparison.delta_r;
+    rec.scalars["delta_sigma_hat_xy"] = r.comparison.delta_sigma_hat_xy;
+  }
+  if (!std::isnan(r.delta)) rec.scalars[r.protocol == "A" ? "delta_phi" : "delta_gamma"] = r.delta;
+  return rec;
+}
+
+bool is_jammed_status(const std::string& status) {
+  return status == "jammed_certified" || status == "jammed_uncertified" ||
+         status == "jammed_before_phi_t" ||
+         status == "false_jam";
+}
+
+// ---- progress --------------------------------------------------------------
+
+class Progress {
+ public:
+  Progress(std::ostream& err, bool enabled, std::size_t total)
+      : err_(err), enabled_(enabled), total_(total), start_(Clock::now()) {}
+  void update(std::size_t done, std::size_t jammed) {
+    if (!enabled_) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double rate = done > 0 ? static_cast<double>(done) / elapsed : 0.0;  // packings per second
+    err_ << "\r" << done << "/" << total_ << " done, " << jammed << " jammed";
+    if (rate > 0) {
+      err_ << ", " << std::setprecision(3) << rate * 60.0 << " per min, ~"
+           << std::setprecision(3) << static_cast<double>(total_ - done) / rate << " s left";
+    }
+    err_ << "   " << std::flush;
+  }
+  void finish() {
+    if (enabled_) err_ << "\n";
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::ostream& err_;
+  bool enabled_;
+  std::size_t total_;
+  Clock::time_point start_;
+};
+
+// ---- the run ---------------------------------------------------------------
+
+struct Task {
+  std::string id;
+  std::uint64_t seed = 0;
+  const PackingRecord* source = nullptr;  // A and B
+};
+
+/// Mean of the finite values (NaN if none).
+struct Mean {
+  double sum = 0;
+  int n = 0;
+  void add(double v) {
+    if (std::isfinite(v)) {
+      sum += v;
+      ++n;
+    }
+  }
+  double value() const { return n ? sum / n : std::numeric_limits<double>::quiet_NaN(); }
+};
+
+/// Prints counts by status and the means over the jammed packings of the
+/// whole file (resumed packings included).
+void print_summary(const std::string& path, const ModelParams& model, std::ostream& out) {
+  const std::vector<PackingRecord> records = read_packings(path);
+  std::map<std::string, int> by_status;
+  Mean phi_j, z, sxy, gamma_j, same, dr, dsxy;
+  int jammed = 0;
+  for (const PackingRecord& r : records) {
+    ++by_status[r.status];
+    auto scalar = [&](const char* name) {
+      auto it = r.scalars.find(name);
+      return it == r.scalars.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+    };
+    same.add(scalar("same_network"));
+    dr.add(scalar("delta_r"));
+    dsxy.add(scalar("delta_sigma_hat_xy"));
+    if (r.status != "jammed_certified" && r.status != "jammed_uncertified") continue;
+    ++jammed;
+    const Measurements m = measure(r.packing, model);
+    phi_j.add(scalar("phi_J"));
+    gamma_j.add(scalar("gamma_J"));
+    z.add(m.z);
+    sxy.add(m.sigma_hat_xy);
+  }
+  out << path << ": " << records.size() << " packings:";
+  for (const auto& [status, n] : by_status) out << " " << n << " " << status << ";";
+  out << "\n";
+  out << std::setprecision(6) << "jammed: " << jammed << "/" << records.size()
+      << " (fraction " << (records.empty() ? 0.0 : double(jammed) / static_cast<double>(records.size())) << ")";
+  if (jammed)
+    out << "; means over them: phi_J " << phi_j.value() << ", gamma_J " << gamma_j.value()
+        << ", z " << z.value() << ", Sigma_hat_xy " << sxy.value();
+  out << "\n";
+  if (same.n)
+    out << "versus the source: same contact network " << same.sum << "/" << same.n
+        << ", mean Delta r " << dr.value() << ", mean Delta Sigma_hat_xy " << dsxy.value()
+        << "\n";
+}
+
+void run_protocol(ProtocolArgs& a, Context& ctx) {
+  validate(a);
+  const Relaxer relaxer = Relaxer::for_backend(a.backend, a.minimizer, a.model);
+
+  // Every input is read and checked before any output exists.
+  std::vector<PackingRecord> inputs;
+  std::vector<Task> tasks;
+  if (a.protocol == "A" || a.protocol == "B") {
+    const std::string wanted = a.protocol == "A" ? "shear" : "compress";
+    std::vector<PackingRecord> all = read_packings(a.input);
+    std::size_t skipped = 0;
+    for (PackingRecord& r : all) {
+      if (r.protocol == wanted &&
+          (r.status == "jammed_certified" || r.status == "jammed_uncertified"))
+        inputs.push_back(std::move(r));
+      else
+        ++skipped;
+    }
+    if (inputs.empty())
+      throw InputError("--input " + a.input + ": no " + wanted +
+                       "-jammed packing (protocol " + wanted +
+                       ", status jammed_certified or jammed_uncertified) among its " + std::to_string(all.size()) +
+                       " packings; protocol " + a.protocol + " starts from those");
+    if (skipped)
+      ctx.out << "protocol " << a.protocol << ": " << inputs.size() << " " << wanted
+              << "-jammed packings of " << a.input << ", " << skipped
+              << " others skipped (not protocol " << wanted << ", jammed)\n";
+    for (const PackingRecord& r : inputs) tasks.push_back(Task{r.id, r.seed, &r});
+  } else {
+    for (int k = 0; k < a.count; ++k)
+      tasks.push_back(Task{seed_id(a.seed + k), a.seed + static_cast<std::uint64_t>(k), nullptr});
+  }
+
+  FileHeader header;
+  header.command_line = ctx.command_line;
+  header.parameters = run_parameters(a);
+  const bool exists = std::filesystem::exists(a.out);
+  if (exists && a.overwrite) {
+    check_output_path(a.out, true);
+    std::filesystem::remove(a.out);
+  } else if (exists) {
+    // Resume: the file must be a jamode file of the same run.
+    const FileHeader old = read_header(a.out);
+    for (const auto& [key, value] : header.parameters) {
+      auto it = old.parameters.find(key);
+      const std::string was = it == old.parameters.end() ? "(absent)" : it->second;
+      if (was != value)
+        throw ConfigError("--out " + a.out + " holds a run with other parameters (" + key +
+                          " = " + was + ", this command: " + value +
+                          "); give another --out, or --overwrite to replace it");
+    }
+  } else {
+    check_output_path(a.out, false);
+  }
+
+  SignalGuard guard;
+  g_writing.store(true);  // a signal during creation waits for it
+  PackingWriter writer(a.out, header, WriteMode::append);
+  g_writing.store(false);
+  if (int sig = g_signal.load()) {
+    writer.commit();
+    _exit(128 + sig);
+  }
+  std::set<std::string> done_ids;
+  for (const std::string& id : writer.ids()) done_ids.insert(id);
+  std::vector<Task> todo;
+  for (const Task& t : tasks)
+    if (!done_ids.count(t.id)) todo.push_back(t);
+  if (todo.size() < tasks.size())
+    ctx.out << a.out << ": resuming, " << tasks.size() - todo.size() << " of " << tasks.size()
+            << " packings already done\n";
+
+  ShearOptions shear;
+  shear.compression = a.compression;
+  shear.phi_t = std::isnan(a.phi_t_offset) ? a.phi_t : ShearOptions::nan;
+  shear.phi_t_offset = a.phi_t_offset;
+  shear.dgamma = a.dgamma;
+  shear.gamma_max = a.gamma_max;
+
+  auto task = [&](std::size_t k) -> ProtocolResult {
+    const Task& t = todo[k];
+    if (a.protocol == "A") return protocol_a(t.source->packing, relaxer, a.jamming);
+    if (a.protocol == "B") return protocol_b(t.source->packing, a.b, relaxer, a.jamming);
+    if (a.protocol == "compress") {
+      CompressionOptions c = a.compression;
+      c.start.seed = t.seed;
+      return compression_jam(c, relaxer, a.jamming);
+    }
+    ShearOptions s = shear;
+    s.compression.start.seed = t.seed;
+    return shear_jam(s, relaxer, a.jamming);
+  };
+
+  Progress progress(ctx.err, !a.quiet && isatty(fileno(stderr)), todo.size());
+  std::size_t n_done = 0, n_jammed = 0;
+  auto sink = [&](std::size_t k, ProtocolResult& r) {
+    const Task& t = todo[k];
+    PackingRecord rec = to_record(r, t.id, t.seed, a.backend.name);
+    if (t.source) rec.labels["source_id"] = t.source->id;
+    if (r.status == ProtocolStatus::failed && r.packing.size() == 0) {
+      // A run that failed before it had a packing (an exception): record the
+      // start so that the failure and its reason are kept.
+      rec.packing = t.source ? t.source->packing : generate_packing([&] {
+        GenerateOptions g = a.compression.start;
+        g.seed = t.seed;
+        return g;
+      }());
+    }
+    g_writing.store(true);
+    writer.write(rec, a.model);
+    g_writing.store(false);
+    if (int sig = g_signal.load()) {
+      writer.commit();
+      _exit(128 + sig);
+    }
+    ++n_done;
+    if (is_jammed_status(rec.status)) ++n_jammed;
+    if (a.quiet) {
+      progress.update(n_done, n_jammed);
+      return;
+    }
+    progress.finish();
+    ctx.out << "packing " << t.id << ": " << rec.protocol << " " << rec.status << " ("
+            << r.reason << ")" << std::setprecision(10);
+    if (std::isfinite(r.phi_J)) ctx.out << ", phi_J " << r.phi_J;
+    if (std::isfinite(r.gamma_J) && a.protocol == "shear") ctx.out << ", gamma_J " << r.gamma_J;
+    ctx.out << std::setprecision(4) << ", U/N " << r.energy_per_disk << ", "
+            << r.counts.minimizations << " minimizations, " << r.stats.rhs_evals << " RHS, "
+            << r.wall_seconds << " s\n"
+            << std::flush;
+    progress.update(n_done, n_jammed);
+  };
+  progress.update(0, 0);
+  run_tasks(todo.size(), a.jobs, task, sink);
+  progress.finish();
+  writer.commit();
+  if (!a.quiet) print_summary(a.out, a.model, ctx.out);
+}
+
+}  // namespace
+
+void add_protocol_options(CLI::App& app, Context& ctx) {
+  auto a = std::make_shared<ProtocolArgs>();
+  const char* g = "Protocol run (jamode --protocol compress|shear|A|B)";
+  auto* protocol =
+      app.add_option("--protocol", a->protocol,
+                     "run a jamming protocol (SPEC 6): compress (to phi_J at fixed gamma), shear "
+                     "(compress to phi_t, then shear to gamma_J), A (decompress and recompress "
+                     "shear-jammed packings of --input), B (shear-unjam and rejam "
+                     "compression-jammed packings of --input)")
+          ->check(CLI::IsMember({"compress", "shear", "A", "B"}))
+          ->group(g);
+  app.add_option("--N", a->n_disks, "number of disks (even)")->capture_default_str()->group(g);
+  app.add_option("--mu", a->mu, "friction coefficient")->capture_default_str()->group(g);
+  app.add_option("--seed", a->seed, "first seed; packing k has seed + k")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--count", a->count, "number of packings (seeds)")->capture_default_str()->group(g);
+  app.add_option("--phi0", a->compression.start.phi,
+                 "packing fraction of the random sequential addition start")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--dphi", a->compression.dphi, "initial compression step")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--phi-max", a->compression.phi_max,
+                 "a compression reaching this unjammed is a failure")
+      ->capture_default_str()
+      ->group(g);
+  auto* phi_t = app.add_option("--phi-t", a->phi_t, "shear: target packing fraction")
+                    ->capture_default_str()
+                    ->group(g);
+  app.add_option("--phi-t-offset", a->phi_t_offset,
+                 "shear: phi_t = (the seed's own compression phi_J) - this (instead of --phi-t)")
+      ->excludes(phi_t)
+      ->group(g);
+  app.add_option("--dgamma", a->dgamma, "shear: initial strain step")->capture_default_str()->group(g);
+  app.add_option("--gamma-max", a->gamma_max, "shear: strain at which a run is unjammed")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--delta-gamma", a->b.delta_gamma, "B: shear-unjamming increment")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--B-max-strain", a->b.max_strain,
+                 "B: give up (failed) if still jammed after this strain")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--u-tol", a->jamming.u_tol, "jammed: U_tol < U/N < 2 U_tol")
+      ->capture_default_str()
+      ->group(g);
+  app.add_flag("--no-certify", a->no_certify,
+               "skip the certification of jammed packings (SPEC 5)")
+      ->group(g);
+  app.add_option("--integrator", a->backend.name, "backend")
+      ->check(CLI::IsMember(backend_names()))
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--atol", a->atol, "absolute tolerance on positions and stretches")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--rtol", a->backend.arkode.rtol, "relative tolerance")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
+      ->check(CLI::IsMember(arkode_erk_tables()))
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--implicit-table", a->backend.arkode.implicit_table,
+                 "ARKODE implicit table (arkode-dirk)")
+      ->check(CLI::IsMember(arkode_dirk_tables()))
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str()->group(g);
+  app.add_option("--mass", a->model.mass, "disk mass of the inertial model (verlet, fire)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--stop", a->stop, "stopping rule of every minimization: strict or paper")
+      ->check(CLI::IsMember({"strict", "paper"}))
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--force-tol", a->minimizer.force_tol,
+                 "strict rule: relative force and torque residual")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--kinetic-tol", a->minimizer.kinetic_tol, "paper rule: K_max below this")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--energy-floor", a->minimizer.energy_floor,
+                 "a minimization stops as unjammed when U/N falls below this")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--max-steps", a->minimizer.max_steps, "step cap per minimization")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--max-wall", a->minimizer.max_wall_seconds,
+                 "wall-time cap per minimization in seconds (0: none)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--input", a->input, "A, B: HDF5 file of shear- (A) or compression- (B) "
+                                      "jammed packings")
+      ->group(g);
+  app.add_option("--out", a->out, "output HDF5 file (default jamode-<protocol>.h5); an "
+                                  "existing one of the same run is resumed")
+      ->group(g);
+  app.add_flag("--overwrite", a->overwrite, "replace the output file instead of resuming")
+      ->group(g);
+  app.add_option("--jobs", a->jobs, "threads (one packing each; same results as 1)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_flag("--quiet", a->quiet, "print nothing but errors")->group(g);
+  app.callback([a, protocol, &app, &ctx] {
+    if (!app.get_subcommands().empty()) {
+      if (protocol->count() > 0)
+        throw ConfigError("--protocol runs on its own; it cannot be combined with a command");
+      return;
+    }
+    if (protocol->count() == 0)
+      throw ConfigError(
+          "give a command (generate, info, draw, relax) or --protocol compress|shear|A|B; "
+          "run 'jamode --help' for usage");
+    run_protocol(*a, ctx);
+  });
+}
+
+}  // namespace jamode::cli

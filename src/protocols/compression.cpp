@@ -1,0 +1,105 @@
+#include "jamode/protocols/compression.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/geometry/affine.hpp"
+
+namespace jamode {
+
+void compress_packing(Packing& packing, double dphi) {
+  const double phi = packing_fraction(packing);
+  const double target = phi + dphi;
+  if (!(target > 0))
+    throw ConfigError("compress_packing: phi + dphi must be > 0 (got " + std::to_string(target) +
+                      ")");
+  affine_scale(packing.box, packing.positions, std::sqrt(phi / target));
+}
+
+void CompressionOptions::validate() const {
+  start.validate();
+  std::ostringstream msg;
+  if (start.placement != Placement::rsa)
+    msg << "compression.start.placement must be rsa (a start without overlaps)";
+  else if (!(dphi > 0 && dphi < 0.1))
+    msg << "compression.dphi must lie in (0, 0.1) (got " << dphi << ")";
+  else if (!(phi_max > start.phi && phi_max < 1))
+    msg << "compression.phi_max must lie in (phi0, 1) (got " << phi_max << " with phi0 "
+        << start.phi << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
+                                                 double dphi, double phi_limit,
+                                                 const Relaxer& relaxer,
+                                                 const JammingOptions& options,
+                                                 SolverStats& stats,
+                                                 const CompressionObserver& observer) {
+  BisectionOptions b;
+  b.goal = BisectionGoal::jam;
+  b.u_tol = options.u_tol;
+  b.initial_step = dphi;
+  b.min_relative_step = options.min_relative_step;
+  b.limit = phi_limit;
+  b.max_trials = options.max_minimizations;
+  // The step goes from the control value, not from the packing's measured phi,
+  // so that phi follows the control without accumulating roundoff.
+  auto trial = [&](const Packing& accepted, double phi, double step) {
+    return relax_trial(
+        accepted,
+        [&](Packing& p) {
+          affine_scale(p.box, p.positions, std::sqrt(packing_fraction(p) / (phi + step)));
+        },
+        relaxer, stats);
+  };
+  auto on_accept = [&](const Packing& p, double phi, double step) {
+    if (observer) observer(p, phi, step);
+  };
+  return advance_with_bisection(start, packing_fraction(start), start_energy, trial, b,
+                                on_accept);
+}
+
+ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,
+                               const JammingOptions& jamming, const CompressionObserver& observer) {
+  options.validate();
+  jamming.validate();
+  const auto wall_start = std::chrono::steady_clock::now();
+  ProtocolResult result;
+  result.protocol = "compress";
+  result.rule = relaxer.minimizer.rule;
+  const Packing start = generate_packing(options.start);
+  const double start_energy = measure(start, relaxer.model).energy_per_disk;
+  BisectionResult<Packing> b = compress_with_bisection(start, start_energy, options.dphi,
+                                                       options.phi_max, relaxer, jamming,
+                                                       result.stats, observer);
+  result.counts += b.counts;
+  result.packing = std::move(b.state);
+  result.energy_per_disk = b.energy_per_disk;
+  result.phi_J = packing_fraction(result.packing);
+  result.gamma_J = result.packing.box.gamma;
+  result.reason = b.reason;
+  switch (b.stop) {
+    case BisectionStop::jammed:
+      certify_into(result, relaxer, jamming);
+      break;
+    case BisectionStop::limit: {
+      std::ostringstream why;
+      why << "reached phi_max = " << options.phi_max << " unjammed";
+      result.status = ProtocolStatus::failed;
+      result.reason = why.str();
+      break;
+    }
+    default:
+      result.status = ProtocolStatus::failed;
+      break;
+  }
+  if (result.status == ProtocolStatus::failed) result.phi_J = ProtocolResult::nan;
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace jamode

@@ -1,0 +1,154 @@
+#include "jamode/protocols/rejam.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "jamode/analysis/compare.hpp"
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/geometry/affine.hpp"
+#include "jamode/protocols/shear.hpp"
+
+namespace jamode {
+
+void zero_stretches(Packing& packing) {
+  for (Contact& c : packing.contacts) {
+    c.xi = 0.0;
+    c.sliding = false;
+  }
+}
+
+double overlap_removal_factor(const Packing& packing) {
+  double factor = 1.0;
+  for (const Contact& c : packing.contacts) {
+    const double r = norm(packing.box.separation(packing.positions[c.i], packing.positions[c.j]));
+    const double sigma = packing.mean_diameter(c.i, c.j);
+    if (r < sigma) factor = std::max(factor, sigma / r);
+  }
+  return factor;
+}
+
+void ProtocolBOptions::validate() const {
+  std::ostringstream msg;
+  if (!(delta_gamma > 0 && delta_gamma < 1e-3))
+    msg << "B.delta_gamma must lie in (0, 1e-3) (got " << delta_gamma << ")";
+  else if (!(max_strain >= delta_gamma && max_strain < 1))
+    msg << "B.max_strain must lie in [delta_gamma, 1) (got " << max_strain << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// The common end of A and B: minimize the rejammed start, classify it,
+/// certify a jammed one and compare it with its source.
+void rejam_and_compare(ProtocolResult& r, const Packing& source, const Packing& rejam_start,
+                       const Relaxer& relaxer, const JammingOptions& jamming) {
+  MinimizeResult m = relaxer(rejam_start);
+  r.stats += m.stats;
+  ++r.counts.minimizations;
+  r.packing = std::move(m.packing);
+  r.energy_per_disk = m.residuals.energy_per_disk;
+  if (!m.ok()) {
+    r.status = ProtocolStatus::failed;
+    r.reason = std::string("rejamming minimization: ") + to_string(m.status) + ": " + m.reason;
+    return;
+  }
+  r.comparison = compare_packings(source, r.packing, relaxer.model);
+  r.has_comparison = true;
+  if (r.energy_per_disk <= jamming.u_tol) {
+    r.status = ProtocolStatus::unjammed;
+    r.reason = "U/N <= U_tol after rejamming";
+    return;
+  }
+  r.phi_J = packing_fraction(r.packing);
+  r.gamma_J = r.packing.box.gamma;
+  r.reason = r.energy_per_disk < 2 * jamming.u_tol ? "rejammed, U_tol < U/N < 2 U_tol"
+                                                   : "rejammed, U/N >= 2 U_tol";
+  certify_into(r, relaxer, jamming);
+}
+
+}  // namespace
+
+ProtocolResult protocol_a(const Packing& source, const Relaxer& relaxer,
+                          const JammingOptions& jamming) {
+  jamming.validate();
+  validate_packing(source);
+  const auto wall_start = Clock::now();
+  ProtocolResult r;
+  r.protocol = "A";
+  r.rule = relaxer.minimizer.rule;
+  const double phi = packing_fraction(source);
+  const double s = overlap_removal_factor(source);
+  r.delta = phi - phi / (s * s);
+
+  Packing p = source;
+  affine_scale(p.box, p.positions, s);  // decompress by dphi: no overlap remains
+  sync_contacts(p);                     // (the largest one lands on r = sigma_ij)
+  zero_stretches(p);
+  affine_scale(p.box, p.positions, 1.0 / s);  // recompress by the same dphi, one step
+  rejam_and_compare(r, source, p, relaxer, jamming);
+  r.wall_seconds = seconds_since(wall_start);
+  return r;
+}
+
+ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options,
+                          const Relaxer& relaxer, const JammingOptions& jamming) {
+  options.validate();
+  jamming.validate();
+  validate_packing(source);
+  const auto wall_start = Clock::now();
+  ProtocolResult r;
+  r.protocol = "B";
+  r.rule = relaxer.minimizer.rule;
+  const Measurements m0 = measure(source, relaxer.model);
+  // The unjamming direction sign(dphi_J/dgamma) = -sign(Sigma_hat_xy).
+  const double direction = m0.sigma_hat_xy > 0 ? -1.0 : 1.0;
+
+  BisectionOptions b;
+  b.goal = BisectionGoal::unjam;
+  b.u_tol = jamming.u_tol;
+  b.initial_step = direction * options.delta_gamma;
+  b.min_relative_step = jamming.min_relative_step;
+  b.limit = source.box.gamma + direction * options.max_strain;
+  b.max_trials = jamming.max_minimizations;
+  auto trial = [&](const Packing& accepted, double, double step) {
+    return relax_trial(
+        accepted, [&](Packing& p) { shear_packing(p, step); }, relaxer, r.stats);
+  };
+  BisectionResult<Packing> u =
+      advance_with_bisection(source, source.box.gamma, m0.energy_per_disk, trial, b);
+  r.counts += u.counts;
+  r.delta = u.state.box.gamma - source.box.gamma;
+  if (u.stop != BisectionStop::unjammed) {
+    r.status = ProtocolStatus::failed;
+    r.packing = std::move(u.state);
+    r.energy_per_disk = u.energy_per_disk;
+    std::ostringstream why;
+    why << "shear unjamming: ";
+    if (u.stop == BisectionStop::limit)
+      why << "still jammed (U/N " << u.energy_per_disk << ") after max_strain "
+          << options.max_strain;
+    else
+      why << u.reason;
+    r.reason = why.str();
+    r.wall_seconds = seconds_since(wall_start);
+    return r;
+  }
+  Packing p = std::move(u.state);
+  zero_stretches(p);
+  // Back by the accumulated strain in one step, to the source's gamma.
+  shear_packing(p, source.box.gamma - p.box.gamma);
+  rejam_and_compare(r, source, p, relaxer, jamming);
+  r.wall_seconds = seconds_since(wall_start);
+  return r;
+}
+
+}  // namespace jamode

@@ -1,0 +1,131 @@
+// The shared stepping loop with bisection (SPEC 6.1), on a synthetic 1-D
+// "packing": the state is the control x itself and U/N(x) is a known
+// function, so every branch (accept, revert and halve, stop in the window,
+// limit, underflow, unjam goal) is checked against what it must do.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "jamode/protocols/bisection.hpp"
+
+using namespace jamode;
+
+namespace {
+
+/// U/N = c (x - x_J)^2 above x_J, 0 below: jammed at x_J.
+struct Ramp {
+  double x_jam;
+  double c;
+  double operator()(double x) const { return x > x_jam ? c * (x - x_jam) * (x - x_jam) : 0.0; }
+};
+
+template <class Energy>
+auto trial_of(Energy energy, std::vector<double>* applied = nullptr) {
+  return [energy, applied](const double& accepted, double control, double step) {
+    if (applied) applied->push_back(step);
+    BisectionTrial<double> t;
+    t.state = accepted + step;
+    CHECK(accepted == Approx(control).margin(1e-15));
+    t.energy_per_disk = energy(t.state);
+    return t;
+  };
+}
+
+}  // namespace
+
+TEST_CASE("bisection stops inside the jamming window and never accepts an overshoot",
+          "[protocols][bisection]") {
+  const Ramp u{0.8123456789, 1e-12};  // U_tol = 1e-16 reached 1e-2 past x_J
+  BisectionOptions o;
+  o.initial_step = 1e-2;
+  std::vector<double> steps;
+  std::vector<double> accepted;
+  auto r = advance_with_bisection(0.3, 0.3, 0.0, trial_of(u, &steps), o,
+                                  [&](const double& x, double, double) {
+                                    accepted.push_back(x);
+                                    CHECK(u(x) < 2 * o.u_tol);
+                                  });
+  REQUIRE(r.stop == BisectionStop::jammed);
+  CHECK(u(r.state) > o.u_tol);
+  CHECK(u(r.state) < 2 * o.u_tol);
+  CHECK(r.energy_per_disk == u(r.state));
+  CHECK(r.control == r.state);
+  CHECK(r.counts.trials == static_cast<std::int64_t>(steps.size()));
+  CHECK(r.counts.accepted == static_cast<std::int64_t>(accepted.size()));
+  CHECK(r.counts.halvings == r.counts.trials - r.counts.accepted);
+  CHECK(r.counts.halvings > 0);
+  // The step only ever shrinks, by halving.
+  for (std::size_t k = 1; k < steps.size(); ++k) {
+    const double ratio = steps[k] / steps[k - 1];
+    CHECK((ratio == 1.0 || ratio == 0.5));
+  }
+}
+
+TEST_CASE("bisection clips the last step onto the limit and reports it", "[protocols][bisection]") {
+  const Ramp u{10.0, 1.0};  // never jams before the limit
+  BisectionOptions o;
+  o.initial_step = 0.3;
+  o.limit = 1.0;
+  auto r = advance_with_bisection(0.0, 0.0, 0.0, trial_of(u), o);
+  CHECK(r.stop == BisectionStop::limit);
+  CHECK(r.control == 1.0);  // exactly, not 0.3 * 4 = 1.2 or 0.9
+  CHECK(r.counts.trials == 4);
+}
+
+TEST_CASE("bisection in the negative direction and the unjam goal", "[protocols][bisection]") {
+  // U/N falls linearly to zero at x = -5e-12 (protocol B shears back).
+  auto u = [](double x) { return x > -5e-12 ? 1e-15 * (x + 5e-12) / 5e-12 : 0.0; };
+  BisectionOptions o;
+  o.goal = BisectionGoal::unjam;
+  o.initial_step = -1e-12;
+  o.limit = -1e-9;
+  auto r = advance_with_bisection(0.0, 0.0, u(0.0), trial_of(u), o);
+  CHECK(r.stop == BisectionStop::unjammed);
+  CHECK(u(r.state) < o.u_tol);
+  CHECK(r.control < 0.0);
+  CHECK(r.counts.halvings == 0);
+  CHECK(r.counts.trials == r.counts.accepted);
+}
+
+TEST_CASE("bisection stops on step underflow - failed trials and the trial cap",
+          "[protocols][bisection]") {
+  SECTION("a jump that no step size can land in the window") {
+    auto u = [](double x) { return x > 0.5 ? 1.0 : 0.0; };
+    BisectionOptions o;
+    o.initial_step = 0.1;
+    auto r = advance_with_bisection(0.0, 0.0, 0.0, trial_of(u), o);
+    CHECK(r.stop == BisectionStop::step_underflow);
+    CHECK(r.control <= 0.5);
+    CHECK(r.control > 0.5 - 1e-13);
+    CHECK_THAT(r.reason, Catch::Matchers::Contains("underflow"));
+  }
+  SECTION("a failed minimization ends the run with its reason") {
+    auto trial = [](const double& x, double, double step) {
+      BisectionTrial<double> t;
+      t.state = x + step;
+      t.ok = t.state < 0.35;
+      t.reason = "solver_error: test";
+      return t;
+    };
+    BisectionOptions o;
+    o.initial_step = 0.1;
+    auto r = advance_with_bisection(0.0, 0.0, 0.0, trial, o);
+    CHECK(r.stop == BisectionStop::failed);
+    CHECK(r.reason == "solver_error: test");
+    CHECK(r.control == Approx(0.3));
+  }
+  SECTION("the cap on minimizations") {
+    BisectionOptions o;
+    o.initial_step = 1e-3;
+    o.max_trials = 7;
+    auto r = advance_with_bisection(0.0, 0.0, 0.0, trial_of(Ramp{10.0, 1.0}), o);
+    CHECK(r.stop == BisectionStop::trial_cap);
+    CHECK(r.counts.trials == 7);
+  }
+  SECTION("bad options are refused") {
+    BisectionOptions o;
+    o.initial_step = 0.0;
+    CHECK_THROWS_AS(advance_with_bisection(0.0, 0.0, 0.0, trial_of(Ramp{1, 1}), o), ConfigError);
+  }
+}
