@@ -481,7 +481,7 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   const char* g = "Protocol run (jamode --protocol compress|shear|A|B)";
   auto* protocol =
       app.add_option("--protocol", a->protocol,
-                     "run a jamming protocol (SPEC 6): compress (to phi_J at fixed gamma), shear "
+                     "run a jamming protocol (docs/PHYSICS.md): compress (to phi_J at fixed gamma), shear "
                      "(compress to phi_t, then shear to gamma_J), A (decompress and recompress "
                      "shear-jammed packings of --input), B (shear-unjam and rejam "
                      "compression-jammed packings of --input)")
