@@ -96,6 +96,17 @@ struct SignalGuard {
 
 // ---- options ---------------------------------------------------------------
 
+/// The shear run's options (--phi-t-offset, when given, replaces --phi-t).
+ShearOptions shear_options(const ProtocolArgs& a) {
+  ShearOptions s;
+  s.compression = a.compression;
+  s.phi_t = std::isnan(a.phi_t_offset) ? a.phi_t : ShearOptions::nan;
+  s.phi_t_offset = a.phi_t_offset;
+  s.dgamma = a.dgamma;
+  s.gamma_max = a.gamma_max;
+  return s;
+}
+
 void validate(ProtocolArgs& a) {
   const std::set<std::string> known = {"compress", "shear", "A", "B"};
   if (!known.count(a.protocol))
@@ -132,15 +143,8 @@ void validate(ProtocolArgs& a) {
   a.compression.start.mu = a.mu;
   a.compression.start.seed = a.seed;
   named("--N/--mu/--phi0/--dphi/--phi-max", [&] { a.compression.validate(); });
-  if (a.protocol == "shear") {
-    ShearOptions s = {};
-    s.compression = a.compression;
-    s.phi_t = std::isnan(a.phi_t_offset) ? a.phi_t : ShearOptions::nan;
-    s.phi_t_offset = a.phi_t_offset;
-    s.dgamma = a.dgamma;
-    s.gamma_max = a.gamma_max;
-    named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { s.validate(); });
-  }
+  if (a.protocol == "shear")
+    named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { shear_options(a).validate(); });
   if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
   if (a.out.empty()) a.out = "jamode-" + a.protocol + ".h5";
 }
@@ -407,12 +411,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     ctx.out << a.out << ": resuming, " << tasks.size() - todo.size() << " of " << tasks.size()
             << " packings already done\n";
 
-  ShearOptions shear;
-  shear.compression = a.compression;
-  shear.phi_t = std::isnan(a.phi_t_offset) ? a.phi_t : ShearOptions::nan;
-  shear.phi_t_offset = a.phi_t_offset;
-  shear.dgamma = a.dgamma;
-  shear.gamma_max = a.gamma_max;
+  const ShearOptions shear = shear_options(a);
 
   auto task = [&](std::size_t k) -> ProtocolResult {
     const Task& t = todo[k];

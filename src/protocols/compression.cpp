@@ -1,6 +1,5 @@
 #include "jamode/protocols/compression.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -10,13 +9,11 @@
 
 namespace jamode {
 
-void compress_packing(Packing& packing, double dphi) {
-  const double phi = packing_fraction(packing);
-  const double target = phi + dphi;
-  if (!(target > 0))
-    throw ConfigError("compress_packing: phi + dphi must be > 0 (got " + std::to_string(target) +
-                      ")");
-  affine_scale(packing.box, packing.positions, std::sqrt(phi / target));
+void compress_to(Packing& packing, double phi_target) {
+  if (!(phi_target > 0 && phi_target < 1))
+    throw ConfigError("compress_to: the target phi must lie in (0, 1) (got " +
+                      std::to_string(phi_target) + ")");
+  affine_scale(packing.box, packing.positions, std::sqrt(packing_fraction(packing) / phi_target));
 }
 
 void CompressionOptions::validate() const {
@@ -38,22 +35,12 @@ BisectionResult<Packing> compress_with_bisection(const Packing& start, double st
                                                  const JammingOptions& options,
                                                  SolverStats& stats,
                                                  const CompressionObserver& observer) {
-  BisectionOptions b;
-  b.goal = BisectionGoal::jam;
-  b.u_tol = options.u_tol;
-  b.initial_step = dphi;
-  b.min_relative_step = options.min_relative_step;
-  b.limit = phi_limit;
-  b.max_trials = options.max_minimizations;
+  const BisectionOptions b = options.bisection(BisectionGoal::jam, dphi, phi_limit);
   // The step goes from the control value, not from the packing's measured phi,
   // so that phi follows the control without accumulating roundoff.
   auto trial = [&](const Packing& accepted, double phi, double step) {
     return relax_trial(
-        accepted,
-        [&](Packing& p) {
-          affine_scale(p.box, p.positions, std::sqrt(packing_fraction(p) / (phi + step)));
-        },
-        relaxer, stats);
+        accepted, [&](Packing& p) { compress_to(p, phi + step); }, relaxer, stats);
   };
   auto on_accept = [&](const Packing& p, double phi, double step) {
     if (observer) observer(p, phi, step);
@@ -66,7 +53,7 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
                                const JammingOptions& jamming, const CompressionObserver& observer) {
   options.validate();
   jamming.validate();
-  const auto wall_start = std::chrono::steady_clock::now();
+  const WallClock clock;
   ProtocolResult result;
   result.protocol = "compress";
   result.rule = relaxer.minimizer.rule;
@@ -97,8 +84,7 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
       break;
   }
   if (result.status == ProtocolStatus::failed) result.phi_J = ProtocolResult::nan;
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.wall_seconds = clock.seconds();
   return result;
 }
 

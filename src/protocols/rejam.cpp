@@ -1,7 +1,6 @@
 #include "jamode/protocols/rejam.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -39,12 +38,19 @@ void ProtocolBOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
+double unjamming_direction(double sigma_hat_xy) { return sigma_hat_xy > 0 ? -1.0 : 1.0; }
+
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
+/// The start of an A or B result from `source`.
+ProtocolResult start_result(const char* protocol, const Packing& source, const Relaxer& relaxer,
+                            const JammingOptions& jamming) {
+  jamming.validate();
+  validate_packing(source);
+  ProtocolResult r;
+  r.protocol = protocol;
+  r.rule = relaxer.minimizer.rule;
+  return r;
 }
 
 /// The common end of A and B: minimize the rejammed start, classify it,
@@ -79,12 +85,8 @@ void rejam_and_compare(ProtocolResult& r, const Packing& source, const Packing& 
 
 ProtocolResult protocol_a(const Packing& source, const Relaxer& relaxer,
                           const JammingOptions& jamming) {
-  jamming.validate();
-  validate_packing(source);
-  const auto wall_start = Clock::now();
-  ProtocolResult r;
-  r.protocol = "A";
-  r.rule = relaxer.minimizer.rule;
+  const WallClock clock;
+  ProtocolResult r = start_result("A", source, relaxer, jamming);
   const double phi = packing_fraction(source);
   const double s = overlap_removal_factor(source);
   r.delta = phi - phi / (s * s);
@@ -95,30 +97,20 @@ ProtocolResult protocol_a(const Packing& source, const Relaxer& relaxer,
   zero_stretches(p);
   affine_scale(p.box, p.positions, 1.0 / s);  // recompress by the same dphi, one step
   rejam_and_compare(r, source, p, relaxer, jamming);
-  r.wall_seconds = seconds_since(wall_start);
+  r.wall_seconds = clock.seconds();
   return r;
 }
 
 ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options,
                           const Relaxer& relaxer, const JammingOptions& jamming) {
   options.validate();
-  jamming.validate();
-  validate_packing(source);
-  const auto wall_start = Clock::now();
-  ProtocolResult r;
-  r.protocol = "B";
-  r.rule = relaxer.minimizer.rule;
+  const WallClock clock;
+  ProtocolResult r = start_result("B", source, relaxer, jamming);
   const Measurements m0 = measure(source, relaxer.model);
-  // The unjamming direction sign(dphi_J/dgamma) = -sign(Sigma_hat_xy).
-  const double direction = m0.sigma_hat_xy > 0 ? -1.0 : 1.0;
-
-  BisectionOptions b;
-  b.goal = BisectionGoal::unjam;
-  b.u_tol = jamming.u_tol;
-  b.initial_step = direction * options.delta_gamma;
-  b.min_relative_step = jamming.min_relative_step;
-  b.limit = source.box.gamma + direction * options.max_strain;
-  b.max_trials = jamming.max_minimizations;
+  const double direction = unjamming_direction(m0.sigma_hat_xy);
+  const BisectionOptions b =
+      jamming.bisection(BisectionGoal::unjam, direction * options.delta_gamma,
+                        source.box.gamma + direction * options.max_strain);
   auto trial = [&](const Packing& accepted, double, double step) {
     return relax_trial(
         accepted, [&](Packing& p) { shear_packing(p, step); }, relaxer, r.stats);
@@ -139,7 +131,7 @@ ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options
     else
       why << u.reason;
     r.reason = why.str();
-    r.wall_seconds = seconds_since(wall_start);
+    r.wall_seconds = clock.seconds();
     return r;
   }
   Packing p = std::move(u.state);
@@ -147,7 +139,7 @@ ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options
   // Back by the accumulated strain in one step, to the source's gamma.
   shear_packing(p, source.box.gamma - p.box.gamma);
   rejam_and_compare(r, source, p, relaxer, jamming);
-  r.wall_seconds = seconds_since(wall_start);
+  r.wall_seconds = clock.seconds();
   return r;
 }
 

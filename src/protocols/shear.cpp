@@ -1,6 +1,5 @@
 #include "jamode/protocols/shear.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <deque>
 #include <sstream>
@@ -39,13 +38,8 @@ ProtocolResult shear_from(const Packing& start, double start_energy, const Shear
   ProtocolResult result;
   result.protocol = "shear";
   result.rule = relaxer.minimizer.rule;
-  BisectionOptions b;
-  b.goal = BisectionGoal::jam;
-  b.u_tol = jamming.u_tol;
-  b.initial_step = options.dgamma;
-  b.min_relative_step = jamming.min_relative_step;
-  b.limit = start.box.gamma + options.gamma_max;
-  b.max_trials = jamming.max_minimizations;
+  const BisectionOptions b =
+      jamming.bisection(BisectionGoal::jam, options.dgamma, start.box.gamma + options.gamma_max);
   auto trial = [&](const Packing& accepted, double, double step) {
     return relax_trial(
         accepted, [&](Packing& p) { shear_packing(p, step); }, relaxer, result.stats);
@@ -95,10 +89,9 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
                          const JammingOptions& jamming) {
   options.validate();
   jamming.validate();
-  const auto wall_start = std::chrono::steady_clock::now();
+  const WallClock clock;
   auto finish = [&](ProtocolResult r) {
-    r.wall_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    r.wall_seconds = clock.seconds();
     return r;
   };
   ProtocolResult pre;  // what the compression stage contributes

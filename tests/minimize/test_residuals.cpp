@@ -4,6 +4,10 @@
 
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/minimize/minimizer.hpp"
+#include "jamode/integrate/backends.hpp"
+#include "jamode/packing/generate.hpp"
+
+#include <limits>
 #include "support.hpp"
 
 using namespace jamode;
@@ -27,4 +31,40 @@ TEST_CASE("residual monitor equals measure() on random packings", "[minimize]") 
     CHECK_THAT(r.max_kinetic, WithinRel(m.max_kinetic, 1e-12));
     CHECK(r.max_coulomb_excess == Approx(m.max_coulomb_excess).margin(1e-15));
   }
+}
+
+TEST_CASE("the strict rule's tolerance is floored at the rounding error of a contact force",
+          "[minimize]") {
+  // A frictionless random packing at phi = 0.86 relaxes to <f_n> ~ 1e-2, where
+  // a relative tolerance of 1e-15 asks for |F| ~ 1e-17, below the rounding
+  // error eps L K ~ 3e-15 of a single contact force. With the floor the
+  // minimization converges and its residual is below the floor; without it
+  // (roundoff_factor 0) the same run cannot converge and hits its step cap.
+  GenerateOptions g;
+  g.n_disks = 32;
+  g.phi = 0.86;
+  g.mu = 0.0;
+  g.seed = 3;
+  g.placement = Placement::random;
+  const Packing start = generate_packing(g);
+  BackendOptions backend;
+  backend.name = "cvode-bdf";
+  MinimizerOptions o;
+  o.force_tol = 1e-15;
+  const MinimizeResult m = minimize(start, ModelParams{}, system_options_for(backend),
+                                    make_integrator_factory(backend), o);
+  INFO(to_string(m.status) << ": " << m.reason);
+  REQUIRE(m.status == MinimizeStatus::converged);
+  const double floor = o.roundoff_factor * m.residuals.roundoff_force;
+  CHECK(m.residuals.roundoff_force ==
+        std::numeric_limits<double>::epsilon() * start.box.L * ModelParams{}.contact_law(0.0).k_normal);
+  CHECK(m.residuals.max_force < floor);
+  CHECK(m.residuals.max_force > o.force_tol * m.residuals.mean_normal_force);
+
+  MinimizerOptions no_floor = o;
+  no_floor.roundoff_factor = 0.0;
+  no_floor.max_steps = 2000;
+  const MinimizeResult n = minimize(start, ModelParams{}, system_options_for(backend),
+                                    make_integrator_factory(backend), no_floor);
+  CHECK(n.status == MinimizeStatus::step_cap);
 }

@@ -223,3 +223,45 @@ TEST_CASE("protocol helpers - zeroed stretches - the overlap-removal factor", "[
     CHECK(r >= q.mean_diameter(c.i, c.j) * (1 - 1e-14));
   }
 }
+
+TEST_CASE("the unjamming direction lowers U to first order under affine shear",
+          "[protocols][rejam]") {
+  // With the stress conventions of docs/PHYSICS.md, dU/dgamma under an
+  // affine strain has the sign of Sigma_hat_xy, so a shear by
+  // -sign(Sigma_hat_xy) (protocol B's direction) must lower U.
+  int positive = 0, negative = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    GenerateOptions g;
+    g.n_disks = 32;
+    g.phi = 0.86;
+    g.seed = seed;
+    g.placement = Placement::random;
+    const Packing p = generate_packing(g);
+    const double sxy = measure(p).sigma_hat_xy;
+    if (std::fabs(sxy) < 1e-6) continue;
+    (sxy > 0 ? positive : negative) += 1;
+    const double d = unjamming_direction(sxy);
+    const double h = 1e-7;
+    Packing forward = p, backward = p;
+    shear_packing(forward, d * h);
+    shear_packing(backward, -d * h);
+    INFO("seed " << seed << ", Sigma_hat_xy " << sxy);
+    CHECK(measure(forward).energy_per_disk < measure(backward).energy_per_disk);
+  }
+  CHECK(positive > 0);  // both signs were exercised
+  CHECK(negative > 0);
+}
+
+TEST_CASE("compress_to lands on the target packing fraction at fixed gamma", "[protocols]") {
+  GenerateOptions g;
+  g.n_disks = 16;
+  g.placement = Placement::rsa;
+  Packing p = generate_packing(g);
+  p.box.gamma = 0.3;
+  for (double target : {0.31, 0.55, 0.29}) {
+    compress_to(p, target);
+    CHECK(packing_fraction(p) == Approx(target).epsilon(1e-14));
+    CHECK(p.box.gamma == 0.3);
+  }
+  CHECK_THROWS_AS(compress_to(p, 1.0), ConfigError);
+}

@@ -17,8 +17,9 @@
 
 namespace jamode {
 
-/// The affine compression step from phi to phi + dphi at fixed gamma.
-void compress_packing(Packing& packing, double dphi);
+/// The affine compression (or decompression) at fixed gamma to packing
+/// fraction `phi_target`.
+void compress_to(Packing& packing, double phi_target);
 
 struct CompressionOptions {
   GenerateOptions start = rsa_start();  ///< N, mu, seed; phi = phi0 = 0.3, placement rsa

@@ -15,6 +15,7 @@
 // from); the certification's endpoint is recorded by its U/N and network.
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -55,6 +56,28 @@ struct JammingOptions {
   double certify_factor = 100.0;     ///< the certification rule is this much stricter
   double certify_energy_ratio = 0.9; ///< U/N must keep this fraction of its value
   void validate() const;
+  /// The stepping loop's options under these tolerances and caps.
+  BisectionOptions bisection(BisectionGoal goal, double initial_step, double limit) const {
+    BisectionOptions b;
+    b.goal = goal;
+    b.u_tol = u_tol;
+    b.initial_step = initial_step;
+    b.min_relative_step = min_relative_step;
+    b.limit = limit;
+    b.max_trials = max_minimizations;
+    return b;
+  }
+};
+
+/// Wall time of one protocol run, from construction.
+class WallClock {
+ public:
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 enum class ProtocolStatus {

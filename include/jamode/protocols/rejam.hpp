@@ -28,6 +28,10 @@ void zero_stretches(Packing& packing);
 /// (1 if nothing overlaps).
 double overlap_removal_factor(const Packing& packing);
 
+/// The shear direction that unjams a packing: sign(dphi_J/dgamma) =
+/// -sign(Sigma_hat_xy), the direction in which an affine strain lowers U.
+double unjamming_direction(double sigma_hat_xy);
+
 ProtocolResult protocol_a(const Packing& source, const Relaxer& relaxer,
                           const JammingOptions& jamming);
 
