@@ -35,6 +35,7 @@ add_library(jamode_lib STATIC
   src/integrate/verlet_integrator.cpp
   src/integrate/discrete_contacts.cpp
   src/integrate/fire_integrator.cpp
+  src/integrate/hybrid_integrator.cpp
   src/minimize/minimizer.cpp
   src/integrate/backends.cpp
   src/protocols/protocol.cpp

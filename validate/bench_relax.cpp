@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
       const Packing start = generate_packing(g);
 
       BackendOptions reference_backend;
+      reference_backend.name = "arkode-erk";
       reference_backend.arkode.atol = 1e-13;
       MinimizerOptions reference_options;
       reference_options.force_tol = 1e-9;
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
           for (double atol : {1e-10, 1e-12}) {
             BackendOptions b;
             b.name = name;
-            b.set_atol(atol);
+            b.set_tolerances(atol, 0.0);
             runs.push_back({name, fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
           }
         {

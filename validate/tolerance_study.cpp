@@ -30,6 +30,7 @@ namespace {
 
 MinimizeResult relax(const Packing& start, double atol) {
   BackendOptions b;
+  b.name = "arkode-erk";
   b.arkode.atol = atol;
   MinimizerOptions o;
   o.force_tol = 1e-9;

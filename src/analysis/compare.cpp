@@ -25,11 +25,28 @@ std::set<std::pair<int, int>> network(const Packing& p, const Measurements& m,
   return s;
 }
 
+/// `p` without the contacts whose normal force is at most `resolution` <f_n>.
+Packing resolved(const Packing& p, const ModelParams& model, double resolution) {
+  if (!(resolution > 0.0)) return p;
+  const double min_fn = resolution * measure(p, model).mean_normal_force;
+  const ForceEvaluation e = evaluate_forces(p, model);
+  Packing q = p;
+  q.contacts.clear();
+  for (std::size_t c = 0; c < p.contacts.size(); ++c)
+    if (e.contacts[c].force.fn > min_fn) q.contacts.push_back(p.contacts[c]);
+  return q;
+}
+
 }  // namespace
 
-PackingComparison compare_packings(const Packing& a, const Packing& b, const ModelParams& model) {
-  if (a.size() != b.size() || a.diameters != b.diameters)
+PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
+                                   const ModelParams& model, double resolution) {
+  if (a_in.size() != b_in.size() || a_in.diameters != b_in.diameters)
     throw ConfigError("compare_packings: the packings do not hold the same disks");
+  if (!(resolution >= 0.0 && resolution < 1.0))
+    throw ConfigError("compare_packings: resolution must lie in [0, 1)");
+  const Packing a = resolved(a_in, model, resolution);
+  const Packing b = resolved(b_in, model, resolution);
   const Measurements ma = measure(a, model);
   const Measurements mb = measure(b, model);
   PackingComparison c;
@@ -55,7 +72,10 @@ PackingComparison compare_packings(const Packing& a, const Packing& b, const Mod
   }
   c.delta_r = std::sqrt(sum_all / static_cast<double>(a.size()));
   c.delta_r_backbone = n_backbone > 0 ? std::sqrt(sum_backbone / n_backbone) : 0.0;
-  c.delta_sigma_hat_xy = std::fabs(ma.sigma_hat_xy - mb.sigma_hat_xy);
+  c.delta_sigma_hat_xy =
+      resolution > 0.0
+          ? std::fabs(measure(a_in, model).sigma_hat_xy - measure(b_in, model).sigma_hat_xy)
+          : std::fabs(ma.sigma_hat_xy - mb.sigma_hat_xy);
   return c;
 }
 

@@ -48,16 +48,13 @@ struct ProtocolArgs {
   ProtocolBOptions b;
   JammingOptions jamming;
   bool no_certify = false;
-  // The protocols' default backend is cvode-bdf: jammed packings near U_tol
-  // have <f_n> ~ 1e-8, and explicit RK floors its force residual at the
-  // tolerance (stability-limited steps), never reaching the strict rule
-  // there, while BDF converges in a few steps (docs/ENGINE.md).
-  BackendOptions backend = [] {
-    BackendOptions options;
-    options.name = "cvode-bdf";
-    return options;
-  }();
+  // The default backend is erk-bdf: ERK through the eventful relaxations of
+  // unjammed trials, BDF once the flow slows near a jammed endpoint, where
+  // explicit RK floors its force residual above the strict rule
+  // (integrate/hybrid_integrator.hpp, docs/ENGINE.md).
+  BackendOptions backend;
   double atol = ArkodeOptions{}.atol;
+  double rtol = ArkodeOptions{}.rtol;
   ModelParams model;
   MinimizerOptions minimizer;
   std::string stop = "strict";
@@ -127,8 +124,8 @@ void validate(ProtocolArgs& a) {
   };
   named("--force-tol/--kinetic-tol/--energy-floor/--max-steps/--max-wall",
         [&] { a.minimizer.validate(); });
-  a.backend.set_atol(a.atol);
-  named("--integrator/--atol/--rtol/--dt", [&] { a.backend.validate(); });
+  a.backend.set_tolerances(a.atol, a.rtol);
+  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
   a.jamming.certify = !a.no_certify;
@@ -156,10 +153,12 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["protocol"] = a.protocol;
   p["integrator"] = a.backend.name;
   p["atol"] = exact(a.atol);
-  p["rtol"] = exact(a.backend.arkode.rtol);
+  p["rtol"] = exact(a.rtol);
   p["table"] = a.backend.arkode.table;
   p["implicit_table"] = a.backend.arkode.implicit_table;
   p["max_order"] = std::to_string(a.backend.cvode.max_order);
+  p["switch_window"] = std::to_string(a.backend.hybrid.window);
+  p["switch_decay"] = exact(a.backend.hybrid.decay);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
   p["mass"] = exact(a.model.mass);
   p["stop"] = a.stop;
@@ -534,7 +533,7 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   app.add_option("--atol", a->atol, "absolute tolerance on positions and stretches")
       ->capture_default_str()
       ->group(g);
-  app.add_option("--rtol", a->backend.arkode.rtol, "relative tolerance")
+  app.add_option("--rtol", a->rtol, "relative tolerance (every adaptive backend)")
       ->capture_default_str()
       ->group(g);
   app.add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
@@ -546,7 +545,15 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->check(CLI::IsMember(arkode_dirk_tables()))
       ->capture_default_str()
       ->group(g);
-  app.add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf)")
+  app.add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--switch-window", a->backend.hybrid.window,
+                 "erk-bdf: accepted ERK steps between energy checks")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--switch-decay", a->backend.hybrid.decay,
+                 "erk-bdf: hand over to BDF when U fell by less than this factor over a window")
       ->capture_default_str()
       ->group(g);
   app.add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str()->group(g);

@@ -23,6 +23,7 @@ struct RelaxArgs {
   std::string stop = "strict";
   ModelParams model;
   double atol = ArkodeOptions{}.atol;
+  double rtol = ArkodeOptions{}.rtol;
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
   bool overwrite = false;
@@ -42,7 +43,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
     throw ConfigError("--stop must be strict or paper (got " + a.stop + ")");
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
-  a.backend.set_atol(a.atol);
+  a.backend.set_tolerances(a.atol, a.rtol);
   a.backend.validate();
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
@@ -59,7 +60,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["integrator"] = a.backend.name;
   header.parameters["stop"] = a.stop;
   header.parameters["atol"] = exact(a.atol);
-  header.parameters["rtol"] = exact(a.backend.arkode.rtol);
+  header.parameters["rtol"] = exact(a.rtol);
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
   // Append mode: each packing is flushed when done, so a killed run keeps
@@ -108,9 +109,9 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--atol", a->atol,
                   "absolute tolerance on positions and stretches (angles: 2 atol)")
       ->capture_default_str();
-  cmd->add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf)")
+  cmd->add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
       ->capture_default_str();
-  cmd->add_option("--rtol", a->backend.arkode.rtol, "relative tolerance")->capture_default_str();
+  cmd->add_option("--rtol", a->rtol, "relative tolerance (every adaptive backend)")->capture_default_str();
   cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
       ->check(CLI::IsMember(arkode_erk_tables()))
       ->capture_default_str();

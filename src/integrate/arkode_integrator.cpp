@@ -303,6 +303,12 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
   return {flag == ARK_TSTOP_RETURN ? AdvanceStatus::limit : AdvanceStatus::step, t_};
 }
 
+double ArkodeIntegrator::current_step() const {
+  sunrealtype h = 0;
+  if (h_->mem) ARKStepGetCurrentStep(h_->mem, &h);
+  return h;
+}
+
 SolverStats ArkodeIntegrator::stats() const {
   SolverStats s = accumulated_;
   if (h_->mem) {

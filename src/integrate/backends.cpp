@@ -7,7 +7,7 @@
 namespace jamode {
 
 std::vector<std::string> backend_names() {
-  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "verlet", "fire"};
+  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "erk-bdf", "verlet", "fire"};
 }
 
 void BackendOptions::validate() const {
@@ -21,11 +21,12 @@ void BackendOptions::validate() const {
   cvode.validate();
   verlet.validate();
   fire.validate();
+  hybrid.validate();
 }
 
 double BackendOptions::atol() const {
   if (name == "arkode-erk" || name == "arkode-dirk") return arkode.atol;
-  if (name == "cvode-bdf") return cvode.atol;
+  if (name == "cvode-bdf" || name == "erk-bdf") return cvode.atol;
   return 0.0;
 }
 
@@ -57,6 +58,14 @@ IntegratorFactory make_integrator_factory(const BackendOptions& options) {
     const CvodeOptions cvode = options.cvode;
     return [cvode]() -> std::unique_ptr<Integrator> {
       return std::make_unique<CvodeIntegrator>(cvode);
+    };
+  }
+  if (options.name == "erk-bdf") {
+    const ArkodeOptions erk = options.arkode;
+    const CvodeOptions bdf = options.cvode;
+    const HybridOptions hybrid = options.hybrid;
+    return [erk, bdf, hybrid]() -> std::unique_ptr<Integrator> {
+      return std::make_unique<HybridIntegrator>(erk, bdf, hybrid);
     };
   }
   ArkodeOptions arkode = options.arkode;

@@ -72,6 +72,8 @@ void JammingOptions::validate() const {
     msg << "certify_factor must be finite and >= 1 (got " << certify_factor << ")";
   else if (!(certify_energy_ratio > 0 && certify_energy_ratio <= 1))
     msg << "certify_energy_ratio must lie in (0, 1] (got " << certify_energy_ratio << ")";
+  else if (!(network_resolution >= 0 && network_resolution < 1))
+    msg << "network_resolution must lie in [0, 1) (got " << network_resolution << ")";
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
@@ -107,7 +109,9 @@ Certification certify(const Packing& jammed, double energy_per_disk, const Relax
                m.reason;
     return c;
   }
-  c.same_network = compare_packings(jammed, m.packing, relaxer.model).same_network;
+  c.same_network =
+      compare_packings(jammed, m.packing, relaxer.model, options.network_resolution)
+          .same_network;
   std::ostringstream why;
   if (c.energy_ratio < options.certify_energy_ratio)
     why << "U/N fell to " << c.energy_ratio << " of its value under the stricter rule";

@@ -67,7 +67,8 @@ void rejam_and_compare(ProtocolResult& r, const Packing& source, const Packing& 
     r.reason = std::string("rejamming minimization: ") + to_string(m.status) + ": " + m.reason;
     return;
   }
-  r.comparison = compare_packings(source, r.packing, relaxer.model);
+  r.comparison =
+      compare_packings(source, r.packing, relaxer.model, jamming.network_resolution);
   r.has_comparison = true;
   if (r.energy_per_disk <= jamming.u_tol) {
     r.status = ProtocolStatus::unjammed;

@@ -5,6 +5,8 @@
 
 #include "jamode/analysis/compare.hpp"
 #include "jamode/analysis/measurements.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/system/force_field.hpp"
 #include "support.hpp"
 
 using namespace jamode;
@@ -46,4 +48,31 @@ TEST_CASE("moving one disk away changes the network", "[analysis]") {
   CHECK_FALSE(c.same_network);
   CHECK(c.delta_r > 0.0);
   CHECK(c.delta_sigma_hat_xy > 0.0);
+}
+
+TEST_CASE("a contact below the resolution is not compared - one above it is",
+          "[analysis]") {
+  // b lacks a's weakest load-bearing contact. At a resolution just above that
+  // contact's share of <f_n> both networks leave it out and agree; just below
+  // it, a keeps it and they differ.
+  const Packing a = test::random_packing(32, 0.86, 34, 0.3);
+  const ForceEvaluation e = evaluate_forces(a, ModelParams{});
+  const Measurements m = measure(a);
+  std::size_t weakest = a.contacts.size();
+  for (std::size_t c = 0; c < a.contacts.size(); ++c) {
+    const Contact& k = a.contacts[c];
+    if (e.contacts[c].force.fn <= 0.0 || m.rattler[k.i] || m.rattler[k.j]) continue;
+    if (weakest == a.contacts.size() || e.contacts[c].force.fn < e.contacts[weakest].force.fn)
+      weakest = c;
+  }
+  REQUIRE(weakest < a.contacts.size());
+  const double share = e.contacts[weakest].force.fn / m.mean_normal_force;
+  REQUIRE(share < 0.5);
+  Packing b = a;
+  b.contacts.erase(b.contacts.begin() + static_cast<std::ptrdiff_t>(weakest));
+  CHECK_FALSE(compare_packings(a, b).same_network);
+  CHECK_FALSE(compare_packings(a, b, ModelParams{}, 0.99 * share).same_network);
+  CHECK(compare_packings(a, b, ModelParams{}, 1.01 * share).same_network);
+  CHECK_THROWS_AS(compare_packings(a, b, ModelParams{}, -1e-3), ConfigError);
+  CHECK_THROWS_AS(compare_packings(a, b, ModelParams{}, 1.0), ConfigError);
 }

@@ -235,7 +235,7 @@ TEST_CASE("protocol compress writes one record per seed with its status and stat
     CHECK(rec.protocol == "compress");
     CHECK(rec.status != "failed");
     CHECK(rec.labels.at("stop_rule") == "strict");
-    CHECK(rec.labels.at("integrator") == "cvode-bdf");
+    CHECK(rec.labels.at("integrator") == "erk-bdf");
     CHECK(rec.scalars.at("minimizations") > 0);
     CHECK(rec.scalars.at("solver_rhs_evals") > 0);
     CHECK(rec.scalars.at("wall_seconds") > 0);
@@ -278,29 +278,29 @@ TEST_CASE("protocol compress writes one record per seed with its status and stat
 
 TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cli][protocol]") {
   const std::string out = test::temp_path("cli_resume.h5");
-  // The first run is killed (SIGINT) after its first packing or so.
-  const std::string command = std::string("timeout -s INT 12 ") + JAMODE_BINARY +
-                              " --protocol compress --phi0 0.5 --dphi 1e-3 --count 3 --seed 2"
+  // The first run is killed (SIGINT) after a packing or two (each takes ~1-2 s).
+  const std::string command = std::string("timeout -s INT 3 ") + JAMODE_BINARY +
+                              " --protocol compress --phi0 0.5 --dphi 1e-3 --count 6 --seed 2"
                               " --quiet --out " + out;
   const int status = std::system(command.c_str());
   CHECK(status != 0);  // interrupted
   std::size_t kept = 0;
   if (exists(out)) kept = read_packings(out).size();  // readable: no half-written record
-  CHECK(kept < 3);
+  CHECK(kept < 6);
   const Run r = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
-                            "--count", "3", "--seed", "2", "--out", out});
+                            "--count", "6", "--seed", "2", "--out", out});
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
-  if (kept > 0) CHECK_THAT(r.out, Contains("resuming, " + std::to_string(kept) + " of 3"));
-  CHECK(read_packings(out).size() == 3);
+  if (kept > 0) CHECK_THAT(r.out, Contains("resuming, " + std::to_string(kept) + " of 6"));
+  CHECK(read_packings(out).size() == 6);
   // Nothing left to do: the file is unchanged by a third run.
   const Run again = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
-                                "--count", "3", "--seed", "2", "--out", out});
+                                "--count", "6", "--seed", "2", "--out", out});
   CHECK(again.code == 0);
-  CHECK_THAT(again.out, Contains("resuming, 3 of 3"));
+  CHECK_THAT(again.out, Contains("resuming, 6 of 6"));
   // Other parameters are refused, naming the one that differs.
   const Run other = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "2e-3",
-                                "--count", "3", "--seed", "2", "--out", out});
+                                "--count", "6", "--seed", "2", "--out", out});
   CHECK(other.code == 2);
   CHECK_THAT(other.err, Contains("dphi"));
 }

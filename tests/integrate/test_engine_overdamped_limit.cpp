@@ -58,7 +58,7 @@ double max_displacement(const Packing& a, const Packing& b) {
 TEST_CASE("the overdamped model is the m -> 0 limit of the inertial model", "[engine]") {
   const std::string backend = GENERATE(from_range(test::engine_backends()));
   // Needs a backend that runs both models.
-  if (!test::backend_traits(backend).overdamped) return;
+  if (!test::backend_traits(backend).overdamped || !test::backend_traits(backend).inertial) return;
   const double mu = GENERATE(0.5, 0.0);
   CAPTURE(backend, mu);
   const Packing start = test::random_packing(32, 0.86, 11, mu);

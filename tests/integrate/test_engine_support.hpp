@@ -20,6 +20,7 @@
 
 #include "jamode/integrate/arkode_integrator.hpp"
 #include "jamode/integrate/cvode_integrator.hpp"
+#include "jamode/integrate/hybrid_integrator.hpp"
 #include "jamode/integrate/integrator.hpp"
 #include "jamode/packing/packing.hpp"
 #include "jamode/system/disk_system.hpp"
@@ -32,13 +33,13 @@ namespace jamode::test {
 /// same atol (measured: errors of 1e-9 to 1e-8 at atol = 1e-10 on the pair
 /// scenes) and CVODE steps over the 1e7-Hz chatter drive, so they run the
 /// relaxation bodies below instead; see the engine issue's notes.
-inline std::vector<std::string> engine_backends() { return {"arkode-erk"}; }
+inline std::vector<std::string> engine_backends() { return {"arkode-erk", "erk-bdf"}; }
 
 /// Every overdamped backend: the relaxation and statistics bodies run on all.
 /// ("verlet" runs the inertial model with discrete contact updates and has
 /// its own tests in test_verlet.cpp.)
 inline std::vector<std::string> relaxation_backends() {
-  return {"arkode-erk", "arkode-dirk", "cvode-bdf"};
+  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "erk-bdf"};
 }
 
 /// Accuracy knobs common to every backend. Adaptive backends read atol/rtol;
@@ -53,10 +54,12 @@ struct BackendTolerances {
 struct BackendTraits {
   bool locates_events = true;  ///< stops at roots to root-finding accuracy
   bool overdamped = true;      ///< integrates the overdamped model
+  bool inertial = true;        ///< integrates the inertial model
 };
 
 inline BackendTraits backend_traits(const std::string& name) {
-  if (name == "verlet") return BackendTraits{false, false};
+  if (name == "verlet") return BackendTraits{false, false, true};
+  if (name == "erk-bdf") return BackendTraits{true, true, false};
   return BackendTraits{};
 }
 
@@ -84,6 +87,17 @@ inline std::unique_ptr<Integrator> make_backend(const std::string& name,
     o.rtol = tol.rtol;
     o.max_step = tol.max_step;
     return std::make_unique<CvodeIntegrator>(o);
+  }
+  if (name == "erk-bdf") {
+    ArkodeOptions erk;
+    erk.atol = tol.atol;
+    erk.rtol = tol.rtol;
+    erk.max_step = tol.max_step;
+    CvodeOptions bdf;
+    bdf.atol = tol.atol;
+    bdf.rtol = tol.rtol;
+    bdf.max_step = tol.max_step;
+    return std::make_unique<HybridIntegrator>(erk, bdf, HybridOptions{});
   }
   throw std::invalid_argument("engine tests: unknown backend '" + name + "'");
 }

@@ -54,7 +54,7 @@ void check_mechanically_stable(const Packing& p, const MinimizerOptions& o = {})
 TEST_CASE("compression jamming at N = 16 - stable - in the window - certified",
           "[protocols][compression]") {
   const JammingOptions j;
-  const Relaxer relaxer = relaxer_for("cvode-bdf");
+  const Relaxer relaxer = relaxer_for("erk-bdf");
   const ProtocolResult r = compression_jam(small_compression(2), relaxer, j);
   INFO(to_string(r.status) << ": " << r.reason);
   REQUIRE(r.status == ProtocolStatus::jammed_certified);
@@ -79,10 +79,10 @@ TEST_CASE("compression jamming at N = 16 - stable - in the window - certified",
 TEST_CASE("the same compression on two backends gives mechanically stable packings",
           "[protocols][backends]") {
   const JammingOptions j;
-  // cvode-bdf (the protocols' default) and fire (the fast mode; arkode-dirk
-  // takes minutes on this scene, and arkode-erk floors its force residual
-  // above the strict rule near U_tol: docs/ENGINE.md).
-  for (const char* backend : {"cvode-bdf", "fire"}) {
+  // erk-bdf (the protocols' default), cvode-bdf and fire (the fast mode;
+  // arkode-dirk takes minutes on this scene, and arkode-erk floors its force
+  // residual above the strict rule near U_tol: docs/ENGINE.md).
+  for (const char* backend : {"erk-bdf", "cvode-bdf", "fire"}) {
     INFO(backend);
     const ProtocolResult r = compression_jam(small_compression(3), relaxer_for(backend), j);
     INFO(to_string(r.status) << ": " << r.reason);
@@ -97,7 +97,7 @@ TEST_CASE("the same compression on two backends gives mechanically stable packin
 TEST_CASE("shear jamming at N = 16 jams with Sigma_hat_xy > 0 or is recorded with its status",
           "[protocols][shear]") {
   const JammingOptions j;
-  const Relaxer relaxer = relaxer_for("cvode-bdf");
+  const Relaxer relaxer = relaxer_for("erk-bdf");
   ShearOptions s;
   s.compression = small_compression(4);
   s.phi_t = 0.78;
@@ -129,7 +129,7 @@ TEST_CASE("a seed that jams before phi_t is recorded as such - with its phi_J",
   ShearOptions s;
   s.compression = small_compression(2);
   s.phi_t = 0.85;  // above this seed's compression phi_J (checked above: < 0.86)
-  const ProtocolResult r = shear_jam(s, relaxer_for("cvode-bdf"), JammingOptions{});
+  const ProtocolResult r = shear_jam(s, relaxer_for("erk-bdf"), JammingOptions{});
   INFO(to_string(r.status) << ": " << r.reason);
   CHECK(r.status == ProtocolStatus::jammed_before_phi_t);
   CHECK(r.phi_J < 0.85);
@@ -143,7 +143,7 @@ TEST_CASE("a seed that jams before phi_t is recorded as such - with its phi_J",
 TEST_CASE("protocols A and B rejam and report the differences from their source",
           "[protocols][rejam]") {
   const JammingOptions j;
-  const Relaxer relaxer = relaxer_for("cvode-bdf");
+  const Relaxer relaxer = relaxer_for("erk-bdf");
   int compared = 0, same = 0;
   for (std::uint64_t seed : {2, 4}) {
     const ProtocolResult cj = compression_jam(small_compression(seed), relaxer, j);

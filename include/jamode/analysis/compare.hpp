@@ -5,6 +5,15 @@
 // Delta r = sqrt(mean_i |r_i^a - r_i^b|^2) with the minimum image of the
 // displacement in packing a's box, over every disk, or over the non-rattlers
 // of both when `nonrattlers_only`; Delta Sigma_hat_xy = |Sigma_hat^a - Sigma_hat^b|.
+//
+// `resolution` > 0 compares the networks a stopping rule can resolve: a
+// contact whose normal force is at most resolution * <f_n> of its packing is
+// left out (of the network and of the rattler analysis), because a rule that
+// balances forces to force_tol <f_n> cannot tell it from no contact, or
+// determine it well when it is only a few times that. Measured (N = 16,
+// mu = 0.1): disks held by contacts of 5e-7 and of 2.8e-6 <f_n> became
+// rattlers under certification's 100x stricter rule while the other contacts
+// kept their forces to 2-4 digits; at resolution 0 those were "false jams".
 #pragma once
 
 #include "jamode/packing/packing.hpp"
@@ -24,6 +33,6 @@ struct PackingComparison {
 
 /// Throws ConfigError if the packings do not hold the same disks.
 PackingComparison compare_packings(const Packing& a, const Packing& b,
-                                   const ModelParams& model = {});
+                                   const ModelParams& model = {}, double resolution = 0.0);
 
 }  // namespace jamode

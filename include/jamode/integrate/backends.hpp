@@ -8,6 +8,7 @@
 #include "jamode/integrate/arkode_integrator.hpp"
 #include "jamode/integrate/cvode_integrator.hpp"
 #include "jamode/integrate/fire_integrator.hpp"
+#include "jamode/integrate/hybrid_integrator.hpp"
 #include "jamode/integrate/verlet_integrator.hpp"
 #include "jamode/minimize/minimizer.hpp"
 #include "jamode/system/disk_system.hpp"
@@ -15,15 +16,16 @@
 namespace jamode {
 
 struct BackendOptions {
-  std::string name = "arkode-erk";  ///< see backend_names()
+  std::string name = "erk-bdf";  ///< see backend_names()
   ArkodeOptions arkode;
   CvodeOptions cvode;
   VerletOptions verlet;
   FireOptions fire;  ///< a minimizer, not the dynamics: callers label its packings
-  /// Sets the absolute tolerance of every adaptive backend.
-  void set_atol(double atol) {
-    arkode.atol = atol;
-    cvode.atol = atol;
+  HybridOptions hybrid;  ///< erk-bdf: when ERK hands over to BDF
+  /// Sets the absolute and relative tolerances of every adaptive backend.
+  void set_tolerances(double atol, double rtol) {
+    arkode.atol = cvode.atol = atol;
+    arkode.rtol = cvode.rtol = rtol;
   }
   /// The absolute tolerance of the selected backend (0 for fixed-step ones).
   double atol() const;

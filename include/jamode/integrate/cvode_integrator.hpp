@@ -11,8 +11,13 @@
 // first; both drop to order 1, so the last step size is handed over as the
 // initial step. The Jacobian is rebuilt for every new mode; the KLU matrix and
 // its symbolic analysis are kept while the sparsity pattern is unchanged.
-// The maximum order is an option: the prototype saw an order-3 limit cycle
-// on a near-jamming relaxation that an order cap of 2 (A-stable BDF2) removed.
+// The maximum order is an option, 5 by default (measured, docs/ENGINE.md
+// "BDF order"): on N = 16 compressions order 5 took 1.2-2.3x less time than
+// order 2 for the same phi_J to 10 digits, order 1 took 23x more; on the
+// N = 32 and 128 relaxation scenes order 5 took 2.5-9x fewer steps than 2.
+// The prototype saw an order-3 limit cycle on a near-jamming relaxation that
+// an order cap of 2 removed (RELAXATION-NOTES); with events instead of
+// kinks it has not recurred here, and --max-order 2 remains available.
 // Tolerances as for ARKODE: absolute on positions, stretches (atol) and
 // angles (2 atol).
 #pragma once
@@ -29,7 +34,7 @@ namespace jamode {
 enum class KluOrdering { amd = 0, colamd = 1, natural = 2 };
 
 struct CvodeOptions {
-  int max_order = 2;
+  int max_order = 5;
   double rtol = 0.0;
   double atol = 1e-12;
   double initial_step = 1e-2;

@@ -42,7 +42,7 @@ struct MinimizerOptions {
   double kinetic_tol = 1e-20;   ///< paper rule: K_max
   double energy_floor = 1e-20;  ///< stop when U/N falls below this (unjammed)
   std::int64_t max_steps = 20'000'000;
-  double max_time = 1e12;        ///< integration time cap
+  double max_time = 1e8;         ///< integration time cap (see docs/ENGINE.md, "Caps")
   double max_wall_seconds = 0;   ///< 0: no cap
   void validate() const;
 };

@@ -10,7 +10,11 @@
 // rule 100x stricter than the one that stopped it (strict: force_tol / 100;
 // paper: kinetic_tol / 100). It is certified if U/N keeps at least 90% of its
 // value and the contact network among non-rattlers is unchanged; otherwise it
-// is a false jam. The reported packing stays the one the protocol's own rule
+// is a false jam. Networks are compared over the contacts whose forces the
+// rule resolves: those carrying at most network_resolution <f_n> are left out
+// (measured: a disk held by two contacts of 2.8e-6 <f_n>, three times the
+// rule's residual bound, left the network under the stricter rule while
+// every other force kept 2 digits and U/N kept 99.998%). The reported packing stays the one the protocol's own rule
 // stopped (what the protocol produced, and what protocols A and B start
 // from); the certification's endpoint is recorded by its U/N and network.
 #pragma once
@@ -55,6 +59,10 @@ struct JammingOptions {
   bool certify = true;
   double certify_factor = 100.0;     ///< the certification rule is this much stricter
   double certify_energy_ratio = 0.9; ///< U/N must keep this fraction of its value
+  /// Networks (certification, A and B) are compared over contacts carrying
+  /// more than this fraction of <f_n>: forces the strict rule (balance to
+  /// 1e-6 <f_n>) resolves to 1%. See analysis/compare.hpp.
+  double network_resolution = 1e-4;
   void validate() const;
   /// The stepping loop's options under these tolerances and caps.
   BisectionOptions bisection(BisectionGoal goal, double initial_step, double limit) const {

@@ -1,0 +1,118 @@
+#include "jamode/integrate/hybrid_integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "jamode/core/error.hpp"
+#include "jamode/system/force_field.hpp"
+
+namespace jamode {
+
+void HybridOptions::validate() const {
+  std::ostringstream msg;
+  if (window < 1) msg << "erk-bdf switch window must be >= 1 step (got " << window << ")";
+  else if (!(decay > 0 && decay < 1))
+    msg << "erk-bdf switch decay must lie in (0, 1) (got " << decay << ")";
+  else if (max_events < 0)
+    msg << "erk-bdf switch max_events must be >= 0 (got " << max_events << ")";
+  if (!msg.str().empty()) throw ConfigError(msg.str());
+}
+
+namespace {
+
+/// U and max_i |F_i| / <f_n> of the system's current state.
+HybridIntegrator::Progress progress_of(const DiskSystem& system) {
+  const ForceEvaluation e = evaluate_forces(system.packing(), system.model());
+  HybridIntegrator::Progress p;
+  p.energy = e.energy();
+  double max_force = 0.0, sum_fn = 0.0;
+  int loaded = 0;
+  for (const Vec2& f : e.forces) max_force = std::max(max_force, norm(f));
+  for (const ContactForce& c : e.contacts)
+    if (c.force.fn > 0.0) {
+      sum_fn += c.force.fn;
+      ++loaded;
+    }
+  p.rel_force = loaded > 0 ? max_force * loaded / sum_fn : 0.0;
+  p.events = system.event_counts().total();
+  return p;
+}
+
+}  // namespace
+
+HybridIntegrator::HybridIntegrator(const ArkodeOptions& erk, const CvodeOptions& bdf,
+                                   const HybridOptions& options)
+    : erk_options_(erk), bdf_options_(bdf), options_(options) {
+  erk_options_.implicit = false;
+  erk_options_.validate();
+  bdf_options_.validate();
+  options_.validate();
+}
+
+HybridIntegrator::~HybridIntegrator() = default;
+
+void HybridIntegrator::initialize(DiskSystem& system, double t0) {
+  if (system.inertial()) throw ConfigError("erk-bdf integrates the overdamped model only");
+  system_ = &system;
+  bdf_.reset();
+  switch_time_ = 0.0;
+  erk_ = std::make_unique<ArkodeIntegrator>(erk_options_);
+  erk_->initialize(system, t0);
+  steps_since_check_ = 0;
+  at_check_ = progress_of(system);
+}
+
+double HybridIntegrator::time() const {
+  if (bdf_) return bdf_->time();
+  return erk_ ? erk_->time() : 0.0;
+}
+
+void HybridIntegrator::switch_to_bdf() {
+  CvodeOptions o = bdf_options_;
+  const double h = erk_->current_step();
+  if (h > 0) o.initial_step = h;
+  switch_time_ = erk_->time();
+  bdf_ = std::make_unique<CvodeIntegrator>(o);
+  bdf_->initialize(*system_, switch_time_);
+}
+
+AdvanceResult HybridIntegrator::advance(double t_limit) {
+  if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
+  if (bdf_) return bdf_->advance(t_limit);
+  const AdvanceResult a = erk_->advance(t_limit);
+  if (a.status == AdvanceStatus::step && ++steps_since_check_ >= options_.window) {
+    const Progress now = progress_of(*system_);
+    steps_since_check_ = 0;
+    const bool energy_falls = now.energy <= options_.decay * at_check_.energy;
+    const bool balance_improves = now.rel_force <= options_.decay * at_check_.rel_force;
+    const bool eventful = now.events - at_check_.events > options_.max_events;
+    if (!energy_falls && !balance_improves && !eventful) switch_to_bdf();
+    at_check_ = now;
+  }
+  return a;
+}
+
+SolverStats HybridIntegrator::stats() const {
+  // The system counts RHS and root evaluations and events for both phases;
+  // the integrators' own counters (steps, failures, linear algebra, restarts,
+  // wall time) add up.
+  SolverStats s = erk_ ? erk_->stats() : SolverStats{};
+  if (bdf_) {
+    const SolverStats b = bdf_->stats();
+    s.steps += b.steps;
+    s.failed_steps += b.failed_steps;
+    s.jac_evals += b.jac_evals;
+    s.lin_setups += b.lin_setups;
+    s.lin_solves += b.lin_solves;
+    s.restarts += b.restarts;
+    s.resizes += b.resizes;
+    s.wall_seconds += b.wall_seconds;
+    s.rhs_evals = b.rhs_evals;
+    s.root_evals = b.root_evals;
+    s.events = b.events;
+  }
+  return s;
+}
+
+}  // namespace jamode

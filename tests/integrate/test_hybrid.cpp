@@ -1,0 +1,156 @@
+// erk-bdf (integrate/hybrid_integrator): ERK while the flow makes progress,
+// BDF once it has stalled. The switch rule is checked at its two extremes
+// (a rule that never sees progress switches after exactly one window; one
+// that sees any decrease as progress never switches), the handover keeps the
+// trajectory (same endpoint as pure ERK) and the statistics add up.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+
+#include "jamode/analysis/compare.hpp"
+#include "jamode/core/error.hpp"
+#include "jamode/integrate/hybrid_integrator.hpp"
+#include "jamode/integrate/backends.hpp"
+#include "jamode/minimize/minimizer.hpp"
+#include "support.hpp"
+
+using namespace jamode;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Advances until the strict rule (force_tol 1e-6, no roundoff issue at
+/// these force levels) holds; returns the number of advance() calls.
+long relax(Integrator& integrator, DiskSystem& system, long max_calls = 2'000'000) {
+  for (long k = 0; k < max_calls; ++k) {
+    const Residuals r = residuals_of(system);
+    if (r.mean_normal_force > 0 && r.rel_force < 1e-6 && r.rel_torque < 1e-6) return k;
+    integrator.advance(kInf);
+  }
+  return -1;
+}
+
+ArkodeOptions erk_options() {
+  ArkodeOptions o;
+  o.atol = 1e-10;
+  return o;
+}
+
+CvodeOptions bdf_options() {
+  CvodeOptions o;
+  o.atol = 1e-10;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("erk-bdf: a rule that never sees progress switches after exactly one window",
+          "[integrate][hybrid]") {
+  const Packing start = test::random_packing(32, 0.86, 5, 0.1);
+  HybridOptions rule;
+  rule.window = 50;
+  rule.decay = 1e-300;                                    // no window ever falls that far
+  rule.max_events = std::numeric_limits<std::int64_t>::max();  // never "eventful"
+  DiskSystem hybrid_system(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
+  hybrid.initialize(hybrid_system, 0.0);
+
+  // The same ERK alone, for its time after `window` accepted steps.
+  DiskSystem erk_system(start, ModelParams{}, DiskSystemOptions{});
+  ArkodeIntegrator erk(erk_options());
+  erk.initialize(erk_system, 0.0);
+  long accepted = 0;
+  while (accepted < rule.window)
+    if (erk.advance(kInf).status == AdvanceStatus::step) ++accepted;
+
+  long calls = 0;
+  while (!hybrid.switched() && calls < 100000) {
+    hybrid.advance(kInf);
+    ++calls;
+  }
+  REQUIRE(hybrid.switched());
+  CHECK(hybrid.switch_time() == erk.time());  // same steps, same bits
+  CHECK(hybrid.time() == hybrid.switch_time());
+  // BDF takes it from there to mechanical stability.
+  REQUIRE(relax(hybrid, hybrid_system) >= 0);
+  const SolverStats s = hybrid.stats();
+  CHECK(s.steps > rule.window);
+  CHECK(s.lin_setups > 0);  // BDF's Newton iterations did run
+  CHECK(s.jac_evals > 0);
+}
+
+TEST_CASE("erk-bdf: a rule that counts any decrease as progress stays on ERK",
+          "[integrate][hybrid]") {
+  const Packing start = test::random_packing(32, 0.86, 6, 0.1);
+  HybridOptions rule;
+  rule.window = 50;
+  rule.decay = 1.0 - 1e-15;
+  DiskSystem system(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
+  hybrid.initialize(system, 0.0);
+  REQUIRE(relax(hybrid, system) >= 0);
+  CHECK_FALSE(hybrid.switched());
+  const SolverStats s = hybrid.stats();
+  CHECK(s.lin_setups == 0);
+  CHECK(s.jac_evals == 0);
+}
+
+TEST_CASE("erk-bdf: the handover keeps the trajectory - same endpoint as ERK alone",
+          "[integrate][hybrid]") {
+  const Packing start = test::random_packing(32, 0.86, 7, 0.1);
+  HybridOptions rule;
+  rule.window = 100;
+  rule.decay = 1e-300;  // switch early, in the eventful transient
+  rule.max_events = std::numeric_limits<std::int64_t>::max();
+  DiskSystem a(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
+  hybrid.initialize(a, 0.0);
+  REQUIRE(relax(hybrid, a) >= 0);
+  REQUIRE(hybrid.switched());
+
+  DiskSystem b(start, ModelParams{}, DiskSystemOptions{});
+  ArkodeIntegrator erk(erk_options());
+  erk.initialize(b, 0.0);
+  REQUIRE(relax(erk, b) >= 0);
+
+  const PackingComparison c = compare_packings(a.packing(), b.packing());
+  INFO("Delta r " << c.delta_r);
+  CHECK(c.same_network);
+  // Both follow the same flow to atol = 1e-10; their endpoints differ by the
+  // accumulated integration error and by where along the last approach each
+  // met the rule (relative residual 1e-6 of f_n ~ 1e-2 with K = 1).
+  CHECK(c.delta_r < 1e-6);
+}
+
+TEST_CASE("erk-bdf: bad switch options are rejected with the field named",
+          "[integrate][hybrid]") {
+  HybridOptions o;
+  o.window = 0;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("window"));
+  o = HybridOptions{};
+  o.decay = 1.0;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("decay"));
+  o = HybridOptions{};
+  o.max_events = -1;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("max_events"));
+  DiskSystemOptions inertial;
+  inertial.dynamics = Dynamics::inertial;
+  DiskSystem system(test::random_packing(8, 0.8, 1, 0.1), ModelParams{}, inertial);
+  HybridIntegrator h(erk_options(), bdf_options(), HybridOptions{});
+  CHECK_THROWS_AS(h.initialize(system, 0.0), ConfigError);
+}
+
+TEST_CASE("set_tolerances reaches every adaptive backend", "[integrate][hybrid]") {
+  BackendOptions b;
+  b.set_tolerances(3e-11, 1e-9);
+  CHECK(b.arkode.atol == 3e-11);
+  CHECK(b.cvode.atol == 3e-11);
+  CHECK(b.arkode.rtol == 1e-9);
+  CHECK(b.cvode.rtol == 1e-9);
+  CHECK(b.name == "erk-bdf");
+  CHECK(b.atol() == 3e-11);
+}
