@@ -432,6 +432,7 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
     });
     cs = std::move(kept);
   }
+  if (frictional_) settle_sliding_modes(t);
   if (release) {
     release_holds(t);
     normalize_modes();  // also rebuilds neighbours
@@ -444,6 +445,42 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
   }
   out.size_changed = size() != old_size;
   return out;
+}
+
+void DiskSystem::settle_sliding_modes(double t) {
+  // An event changes forces or velocities discontinuously: a re-stuck xi
+  // moves inside its cone by the stretch margin, a contact appears or goes.
+  // A sliding contact's slip-to-stick root (its outward slip rate) may then
+  // jump below zero at the restart, where no sign change is ever seen, and
+  // the contact would slide inward for good. Measured: a protocol B
+  // minimization in which a disk whose three contacts all slid on their
+  // cones spun at constant U with a torque residual of 4.3e-4 <f_n> sigma_s,
+  // to t = 2e10. So every sliding contact whose outward rate is not positive
+  // after the event sticks, until the modes are consistent.
+  auto& cs = packing_.contacts;
+  std::vector<double> y(size());
+  for (std::size_t pass = 0; pass < cs.size() + 1; ++pass) {
+    pack_state(y.data());
+    compute_forces(y.data());
+    disk_velocities(t, y.data());
+    bool changed = false;
+    for (std::size_t c = 0; c < cs.size(); ++c) {
+      Contact& k = cs[c];
+      if (!k.sliding || is_held(k.i, k.j)) continue;
+      const PairGeometry& g = geometry_[c];
+      const double s = k.xi >= 0.0 ? 1.0 : -1.0;
+      const double w = tangential_slip_rate(g, vel_[k.i], vel_[k.j], omega_[k.i], omega_[k.j]);
+      const double dfn = normal_force_rate(law_, g, vel_[k.i], vel_[k.j]);
+      if (s * w - (law_.mu / law_.k_tangential) * dfn > 0.0) continue;
+      ++counts_.slip_to_stick;
+      if (note_event(t, k.i, k.j)) continue;  // chattering: held sliding
+      const double cone = law_.mu * std::max(fn_[c], 0.0) / law_.k_tangential;
+      k.sliding = false;
+      k.xi = s * inside_cone(cone);
+      changed = true;
+    }
+    if (!changed) return;
+  }
 }
 
 void DiskSystem::normalize_modes() {

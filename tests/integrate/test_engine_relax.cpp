@@ -214,3 +214,48 @@ TEST_CASE("solver statistics are cumulative over event restarts", "[engine]") {
     CHECK(s.root_evals >= s.steps);
   }
 }
+
+TEST_CASE("after every event each sliding contact slips outward - no inconsistent slide",
+          "[engine]") {
+  // An event can move forces and velocities discontinuously (a re-stuck
+  // stretch steps inside its cone by the stretch margin; contacts appear and
+  // go). A sliding contact whose outward slip rate is then not positive would
+  // never see its slip-to-stick root cross zero and would slide inward for
+  // good (DiskSystem::settle_sliding_modes). Checked on the state the
+  // integrator restarts from, after every event. (On these scenes the check
+  // also passed without settle_sliding_modes; the case that showed the
+  // problem is protocol B's, tests/protocols/test_protocols.cpp.)
+  const std::string backend = GENERATE(from_range(test::relaxation_backends()));
+  const std::uint64_t seed = GENERATE(8, 9);
+  CAPTURE(backend, seed);
+  const ModelParams model;
+  const Packing start = test::random_packing(32, 0.86, seed, 0.3);
+  DiskSystem system(start, model, DiskSystemOptions{});
+  const test::BackendTolerances tol;
+  auto integrator = test::make_backend(backend, tol);
+  integrator->initialize(system, 0.0);
+  const ContactLaw law = model.contact_law(start.mu);
+  long checked = 0, worst = 0;
+  test::run_until(*integrator, 100.0, [&](const AdvanceResult& a) {
+    if (a.status != AdvanceStatus::event) return;
+    const Packing& p = system.packing();
+    const ForceEvaluation e = evaluate_forces(p, model);
+    for (std::size_t c = 0; c < p.contacts.size(); ++c) {
+      const Contact& k = p.contacts[c];
+      if (!k.sliding) continue;
+      auto v = [&](std::int32_t i) { return (1.0 / model.drag) * e.forces[i]; };
+      auto w = [&](std::int32_t i) {
+        return e.torques[i] / model.rotational_drag(p.diameters[i]);
+      };
+      const PairGeometry& g = e.contacts[c].geometry;
+      const double s = k.xi >= 0.0 ? 1.0 : -1.0;
+      const double outward = s * tangential_slip_rate(g, v(k.i), v(k.j), w(k.i), w(k.j)) -
+                             (law.mu / law.k_tangential) * normal_force_rate(law, g, v(k.i), v(k.j));
+      ++checked;
+      if (!(outward > 0.0)) ++worst;
+    }
+  });
+  INFO(checked << " sliding contacts checked after events, " << worst << " not slipping outward");
+  CHECK(checked > 0);
+  CHECK(worst == 0);
+}

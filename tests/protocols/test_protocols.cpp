@@ -159,13 +159,17 @@ TEST_CASE("protocols A and B rejam and report the differences from their source"
     INFO("B: " << to_string(b.status) << ": " << b.reason);
     CHECK(b.protocol == "B");
     if (!b.has_comparison) {
-      // Known failure, recorded rather than hidden (issue note): seed 4's
-      // unjamming shear stalls in a minimization that creeps without
-      // reaching the strict rule or the energy floor. It must be reported
+      // Known failure, recorded rather than hidden (issue note): seed 4
+      // stays jammed (U/N rises from 1.0e-16 to 1.7e-16) over the whole
+      // max_strain in the -sign(Sigma_hat_xy) direction. It must be reported
       // as failed with its reason, never dropped.
       WARN("protocol B did not rejam seed " << seed << ": " << b.reason);
       CHECK(b.status == ProtocolStatus::failed);
       CHECK_FALSE(b.reason.empty());
+      // Not by a creeping minimization: before DiskSystem::settle_sliding_modes
+      // seed 4's unjamming shear hit the integration-time cap in a state that
+      // spun a disk with inconsistent sliding contacts at constant U.
+      CHECK_THAT(b.reason, !Catch::Matchers::Contains("time_cap"));
     } else {
       CHECK(std::fabs(b.delta) > 0.0);  // it had to shear to unjam
       CHECK(b.packing.box.gamma == Approx(cj.packing.box.gamma).margin(1e-15));

@@ -175,6 +175,7 @@ class DiskSystem {
   void compute_forces(const double* y) const;
   void disk_velocities(double t, const double* y) const;
   void rebuild_neighbours();
+  void settle_sliding_modes(double t);
   void rebuild_candidates();
   void rebuild_roots();
   bool note_event(double t, std::int32_t i, std::int32_t j);
