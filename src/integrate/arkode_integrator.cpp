@@ -11,7 +11,6 @@
 #include <sstream>
 
 #include "jamode/core/error.hpp"
-#include "jamode/integrate/state_vector.hpp"
 #include "jamode/system/jacobian.hpp"
 
 namespace jamode {
@@ -195,7 +194,7 @@ void ArkodeIntegrator::set_roots() {
 void ArkodeIntegrator::create(double t0) {
   h_->clear();
   const std::size_t n = system_->size();
-  h_->y = new_state_vector(n, h_->context);
+  h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->context);
   system_->pack_state(N_VGetArrayPointer(h_->y));
   if (options_.implicit)
     h_->mem = ARKStepCreate(nullptr, &Callbacks::rhs, t0, h_->y, h_->context);
@@ -258,7 +257,7 @@ void ArkodeIntegrator::restart(bool size_changed) {
       Jacobian(*system_).pattern() != h_->jacobian->pattern())
     size_changed = true;
   if (size_changed) {
-    N_Vector y = new_state_vector(system_->size(), h_->context);
+    N_Vector y = N_VNew_Serial(static_cast<sunindextype>(system_->size()), h_->context);
     system_->pack_state(N_VGetArrayPointer(y));
     check(ARKStepResize(h_->mem, y, 1.0, t_, nullptr, nullptr), "ARKStepResize");
     N_VDestroy(h_->y);

@@ -11,7 +11,6 @@
 #include <sstream>
 
 #include "jamode/core/error.hpp"
-#include "jamode/integrate/state_vector.hpp"
 #include "jamode/system/jacobian.hpp"
 
 namespace jamode {
@@ -168,7 +167,7 @@ void CvodeIntegrator::create() {
   harvest_counters();
   h_->clear();
   const auto n = static_cast<sunindextype>(system_->size());
-  h_->y = new_state_vector(static_cast<std::size_t>(n), h_->context);
+  h_->y = N_VNew_Serial(n, h_->context);
   system_->pack_state(N_VGetArrayPointer(h_->y));
   h_->mem = CVodeCreate(CV_BDF, h_->context);
   if (!h_->mem) throw IntegrationError(name() + ": CVodeCreate failed");
