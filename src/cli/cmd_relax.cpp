@@ -24,6 +24,7 @@ struct RelaxArgs {
   ModelParams model;
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
+  std::string klu_ordering = "amd";
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
   bool overwrite = false;
@@ -44,6 +45,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
   a.backend.set_tolerances(a.atol, a.rtol);
+  a.backend.set_klu_ordering(a.klu_ordering);
   a.backend.validate();
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
@@ -61,6 +63,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["stop"] = a.stop;
   header.parameters["atol"] = exact(a.atol);
   header.parameters["rtol"] = exact(a.rtol);
+  header.parameters["klu_ordering"] = a.klu_ordering;
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
   // Append mode: each packing is flushed when done, so a killed run keeps
@@ -112,6 +115,10 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
       ->capture_default_str();
   cmd->add_option("--rtol", a->rtol, "relative tolerance (every adaptive backend)")->capture_default_str();
+  cmd->add_option("--klu-ordering", a->klu_ordering,
+                  "KLU fill-reducing ordering (arkode-dirk, cvode-bdf, erk-bdf)")
+      ->check(CLI::IsMember({"amd", "colamd", "natural"}))
+      ->capture_default_str();
   cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
       ->check(CLI::IsMember(arkode_erk_tables()))
       ->capture_default_str();

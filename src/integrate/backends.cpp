@@ -30,6 +30,16 @@ double BackendOptions::atol() const {
   return 0.0;
 }
 
+void BackendOptions::set_klu_ordering(const std::string& name) {
+  KluOrdering o;
+  if (name == "amd") o = KluOrdering::amd;
+  else if (name == "colamd") o = KluOrdering::colamd;
+  else if (name == "natural") o = KluOrdering::natural;
+  else throw ConfigError("KLU ordering '" + name + "' is not one of: amd, colamd, natural");
+  cvode.ordering = o;
+  arkode.klu_ordering = static_cast<int>(o);
+}
+
 Dynamics dynamics_of(const BackendOptions& options) {
   return options.name == "verlet" || options.name == "fire" ? Dynamics::inertial
                                                             : Dynamics::overdamped;

@@ -154,3 +154,15 @@ TEST_CASE("set_tolerances reaches every adaptive backend", "[integrate][hybrid]"
   CHECK(b.name == "erk-bdf");
   CHECK(b.atol() == 3e-11);
 }
+
+TEST_CASE("set_klu_ordering reaches both implicit solvers - and rejects unknown names",
+          "[integrate]") {
+  BackendOptions b;
+  b.set_klu_ordering("colamd");
+  CHECK(b.cvode.ordering == KluOrdering::colamd);
+  CHECK(b.arkode.klu_ordering == 1);
+  b.set_klu_ordering("natural");
+  CHECK(b.cvode.ordering == KluOrdering::natural);
+  CHECK(b.arkode.klu_ordering == 2);
+  CHECK_THROWS_AS(b.set_klu_ordering("metis"), ConfigError);
+}

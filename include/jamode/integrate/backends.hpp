@@ -27,6 +27,8 @@ struct BackendOptions {
     arkode.atol = cvode.atol = atol;
     arkode.rtol = cvode.rtol = rtol;
   }
+  /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".
+  void set_klu_ordering(const std::string& name);
   /// The absolute tolerance of the selected backend (0 for fixed-step ones).
   double atol() const;
   void validate() const;
