@@ -135,6 +135,7 @@ int main(int argc, char** argv) {
                        static_cast<long long>(r.stats.rhs_evals),
                        static_cast<long long>(r.counts.minimizations),
                        static_cast<long long>(r.counts.halvings), r.phi_J, dphi, z);
+        if (csv) std::fflush(csv);  // a run cut short keeps its rows
         std::fflush(stdout);
       }
     }

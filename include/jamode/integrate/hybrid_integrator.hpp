@@ -18,10 +18,13 @@
 // one window earlier. While either fell by the factor `decay`, ERK is making
 // progress: an unjammed trial relaxing to U = 0 (U falls, the relative
 // balance stays ~0.3-1 as the decay is self-similar), or a dense packing
-// relaxing at U/N ~ 1e-4 (U levels off, the balance improves). When neither
-// did, the flow has slowed to a creep or ERK has reached its floor, and the
-// rest of the run is handed to BDF, once, at the current state and time,
-// with ERK's last step as BDF's first.
+// relaxing at U/N ~ 1e-4 (U levels off, the balance improves). A window with
+// more than `max_events` events also stays on ERK: BDF restarts at order 1
+// after each (an energy-and-balance rule alone handed the dense relaxation
+// scenes to BDF in their eventful transient and cost 25x there). When none
+// of the three holds, the flow has slowed to a creep or ERK has reached its
+// floor, and the rest of the run is handed to BDF, once, at the current
+// state and time, with ERK's last step as BDF's first.
 #pragma once
 
 #include <memory>
