@@ -549,11 +549,12 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->capture_default_str()
       ->group(g);
   app.add_option("--switch-window", a->backend.hybrid.window,
-                 "erk-bdf: accepted ERK steps between energy checks")
+                 "erk-bdf: accepted ERK steps between progress checks")
       ->capture_default_str()
       ->group(g);
   app.add_option("--switch-decay", a->backend.hybrid.decay,
-                 "erk-bdf: hand over to BDF when U fell by less than this factor over a window")
+                 "erk-bdf: hand over to BDF after a window in which neither U nor max|F|/<f_n> fell by "
+                 "this factor and at most 2 events occurred")
       ->capture_default_str()
       ->group(g);
   app.add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str()->group(g);
