@@ -25,10 +25,8 @@ std::set<std::pair<int, int>> network(const Packing& p, const Measurements& m,
   return s;
 }
 
-/// `p` without the contacts whose normal force is at most `resolution` <f_n>.
-Packing resolved(const Packing& p, const ModelParams& model, double resolution) {
-  if (!(resolution > 0.0)) return p;
-  const double min_fn = resolution * measure(p, model).mean_normal_force;
+/// `p` without the contacts whose normal force is at most `min_fn`.
+Packing resolved(const Packing& p, const ModelParams& model, double min_fn) {
   const ForceEvaluation e = evaluate_forces(p, model);
   Packing q = p;
   q.contacts.clear();
@@ -45,10 +43,15 @@ PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
     throw ConfigError("compare_packings: the packings do not hold the same disks");
   if (!(resolution >= 0.0 && resolution < 1.0))
     throw ConfigError("compare_packings: resolution must lie in [0, 1)");
-  const Packing a = resolved(a_in, model, resolution);
-  const Packing b = resolved(b_in, model, resolution);
-  const Measurements ma = measure(a, model);
-  const Measurements mb = measure(b, model);
+  // Stress comes from the packings as given; networks and rattlers from the
+  // contacts above the resolution (the packings themselves at resolution 0).
+  const Measurements ma_in = measure(a_in, model);
+  const Measurements mb_in = measure(b_in, model);
+  const bool cut = resolution > 0.0;
+  const Packing a = cut ? resolved(a_in, model, resolution * ma_in.mean_normal_force) : a_in;
+  const Packing b = cut ? resolved(b_in, model, resolution * mb_in.mean_normal_force) : b_in;
+  const Measurements ma = cut ? measure(a, model) : ma_in;
+  const Measurements mb = cut ? measure(b, model) : mb_in;
   PackingComparison c;
   const std::vector<bool> none(a.size(), false);
   const auto na = network(a, ma, mb.rattler);
@@ -72,10 +75,7 @@ PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
   }
   c.delta_r = std::sqrt(sum_all / static_cast<double>(a.size()));
   c.delta_r_backbone = n_backbone > 0 ? std::sqrt(sum_backbone / n_backbone) : 0.0;
-  c.delta_sigma_hat_xy =
-      resolution > 0.0
-          ? std::fabs(measure(a_in, model).sigma_hat_xy - measure(b_in, model).sigma_hat_xy)
-          : std::fabs(ma.sigma_hat_xy - mb.sigma_hat_xy);
+  c.delta_sigma_hat_xy = std::fabs(ma_in.sigma_hat_xy - mb_in.sigma_hat_xy);
   return c;
 }
 

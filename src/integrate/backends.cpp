@@ -30,12 +30,12 @@ double BackendOptions::atol() const {
   return 0.0;
 }
 
-void BackendOptions::set_klu_ordering(const std::string& name) {
+void BackendOptions::set_klu_ordering(const std::string& ordering) {
   KluOrdering o;
-  if (name == "amd") o = KluOrdering::amd;
-  else if (name == "colamd") o = KluOrdering::colamd;
-  else if (name == "natural") o = KluOrdering::natural;
-  else throw ConfigError("KLU ordering '" + name + "' is not one of: amd, colamd, natural");
+  if (ordering == "amd") o = KluOrdering::amd;
+  else if (ordering == "colamd") o = KluOrdering::colamd;
+  else if (ordering == "natural") o = KluOrdering::natural;
+  else throw ConfigError("KLU ordering '" + ordering + "' is not one of: amd, colamd, natural");
   cvode.ordering = o;
   arkode.klu_ordering = static_cast<int>(o);
 }

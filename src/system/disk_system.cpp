@@ -280,12 +280,9 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
           disk_velocities(t, y);
           velocities_ready = true;
         }
-        const PairGeometry& gc = geometry_[c];
         const std::int32_t i = cs[c].i, j = cs[c].j;
-        const double s = slip_sign_[c];
-        const double w = tangential_slip_rate(gc, vel_[i], vel_[j], omega_[i], omega_[j]);
-        const double dfn = normal_force_rate(law_, gc, vel_[i], vel_[j]);
-        value = s * w - (law_.mu / law_.k_tangential) * dfn;  // outward slip rate
+        value = outward_slip_rate(law_, geometry_[c], slip_sign_[c], vel_[i], vel_[j], omega_[i],
+                                  omega_[j]);
       }
       g[root_coulomb_ + c] = value;
     }
@@ -365,8 +362,7 @@ EventOutcome DiskSystem::handle_events(double t, const double* y, const int* fou
                                          packing_.mean_diameter(i, j));
     const double w = tangential_slip_rate(g, vel_[i], vel_[j], omega_[i], omega_[j]);
     const double s = w >= 0.0 ? 1.0 : -1.0;
-    const double dfn = normal_force_rate(law_, g, vel_[i], vel_[j]);
-    if (s * w - (law_.mu / law_.k_tangential) * dfn > 0.0) {
+    if (outward_slip_rate(law_, g, s, vel_[i], vel_[j], omega_[i], omega_[j]) > 0.0) {
       const double cone = law_.mu * std::max(pair_force(law_, g, 0.0).fn, 0.0) / law_.k_tangential;
       c.sliding = true;
       c.xi = s * std::max(cone, std::numeric_limits<double>::min());
@@ -467,11 +463,10 @@ void DiskSystem::settle_sliding_modes(double t) {
     for (std::size_t c = 0; c < cs.size(); ++c) {
       Contact& k = cs[c];
       if (!k.sliding || is_held(k.i, k.j)) continue;
-      const PairGeometry& g = geometry_[c];
       const double s = k.xi >= 0.0 ? 1.0 : -1.0;
-      const double w = tangential_slip_rate(g, vel_[k.i], vel_[k.j], omega_[k.i], omega_[k.j]);
-      const double dfn = normal_force_rate(law_, g, vel_[k.i], vel_[k.j]);
-      if (s * w - (law_.mu / law_.k_tangential) * dfn > 0.0) continue;
+      if (outward_slip_rate(law_, geometry_[c], s, vel_[k.i], vel_[k.j], omega_[k.i],
+                            omega_[k.j]) > 0.0)
+        continue;
       ++counts_.slip_to_stick;
       if (note_event(t, k.i, k.j)) continue;  // chattering: held sliding
       const double cone = law_.mu * std::max(fn_[c], 0.0) / law_.k_tangential;
@@ -513,11 +508,8 @@ void DiskSystem::normalize_modes() {
       if (std::fabs(ct.xi) >= cone) {
         // Outside or on the cone: the paper's reset onto it; slide if moving
         // outward, otherwise stick just inside.
-        const PairGeometry& g = geometry_[c];
-        const double w = tangential_slip_rate(g, vel_[ct.i], vel_[ct.j], omega_[ct.i], omega_[ct.j]);
-        const double dfn = normal_force_rate(law_, g, vel_[ct.i], vel_[ct.j]);
-        const double outward = s * w - (law_.mu / law_.k_tangential) * dfn;
-        ct.sliding = outward > 0.0;
+        ct.sliding = outward_slip_rate(law_, geometry_[c], s, vel_[ct.i], vel_[ct.j], omega_[ct.i],
+                                       omega_[ct.j]) > 0.0;
         ct.xi = s * (ct.sliding ? cone : inside_cone(cone));
       } else {
         ct.sliding = false;

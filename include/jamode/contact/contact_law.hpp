@@ -81,6 +81,15 @@ inline double normal_force_rate(const ContactLaw& law, const PairGeometry& g, Ve
   return -(law.k_normal / g.sigma_ij) * dot(v_i - v_j, g.n);
 }
 
+/// Outward slip rate of a contact sliding in direction s (xi = s mu f_n / Kt):
+/// s w - (mu / Kt) d f_n / dt. It keeps sliding while this is positive and
+/// sticks again when it reaches zero (SPEC 3).
+inline double outward_slip_rate(const ContactLaw& law, const PairGeometry& g, double s, Vec2 v_i,
+                                Vec2 v_j, double omega_i, double omega_j) {
+  return s * tangential_slip_rate(g, v_i, v_j, omega_i, omega_j) -
+         (law.mu / law.k_tangential) * normal_force_rate(law, g, v_i, v_j);
+}
+
 /// Coulomb margin mu f_n - Kt |xi|: positive inside the cone, zero on it.
 inline double coulomb_margin(const ContactLaw& law, double fn, double xi) {
   return law.mu * fn - law.k_tangential * std::fabs(xi);

@@ -28,7 +28,7 @@ struct BackendOptions {
     arkode.rtol = cvode.rtol = rtol;
   }
   /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".
-  void set_klu_ordering(const std::string& name);
+  void set_klu_ordering(const std::string& ordering);
   /// The absolute tolerance of the selected backend (0 for fixed-step ones).
   double atol() const;
   void validate() const;
