@@ -3,8 +3,8 @@
 //
 // Scenes: N = 32, 128 (and 512 with --full), mu = 0 and 0.1, phi = 0.86,
 // uniform random (overlapping) positions from seed 1. Model: overdamped for
-// arkode-erk; the inertial model with a small mass for verlet, whose m -> 0
-// limit is the overdamped flow; FIRE (a fast mode, not the protocol's
+// arkode-erk, erk-bdf (the default), arkode-dirk and cvode-bdf; the inertial
+// model with a small mass for verlet, whose m -> 0 limit is the overdamped flow; FIRE (a fast mode, not the protocol's
 // dynamics) for the cost baseline.
 //
 // Reference: arkode-erk at atol = 1e-13 under the strict rule with
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
         options.max_wall_seconds = 120;
         std::vector<Run> runs;
         runs.push_back({"reference", "atol=1e-13", reference});
-        for (const char* name : {"arkode-erk", "arkode-dirk", "cvode-bdf"})
+        for (const char* name : {"arkode-erk", "erk-bdf", "arkode-dirk", "cvode-bdf"})
           for (double atol : {1e-10, 1e-12}) {
             BackendOptions b;
             b.name = name;

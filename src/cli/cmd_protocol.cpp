@@ -125,7 +125,7 @@ void validate(ProtocolArgs& a) {
   named("--force-tol/--kinetic-tol/--energy-floor/--max-steps/--max-wall",
         [&] { a.minimizer.validate(); });
   a.backend.set_tolerances(a.atol, a.rtol);
-  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay", [&] { a.backend.validate(); });
+  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
   a.jamming.certify = !a.no_certify;
@@ -159,6 +159,8 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["max_order"] = std::to_string(a.backend.cvode.max_order);
   p["switch_window"] = std::to_string(a.backend.hybrid.window);
   p["switch_decay"] = exact(a.backend.hybrid.decay);
+  p["stiff_window"] = std::to_string(a.backend.hybrid.stiff_window);
+  p["stiff_fraction"] = exact(a.backend.hybrid.stiff_fraction);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
   p["mass"] = exact(a.model.mass);
   p["stop"] = a.stop;
@@ -555,6 +557,16 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   app.add_option("--switch-decay", a->backend.hybrid.decay,
                  "erk-bdf: hand over to BDF after a window in which neither U nor max|F|/<f_n> fell by "
                  "this factor and at most 2 events occurred")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--stiff-window", a->backend.hybrid.stiff_window,
+                 "erk-bdf: ERK steps between stiffness checks (0: none)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--stiff-fraction", a->backend.hybrid.stiff_fraction,
+                 "erk-bdf: hand over to BDF when a window's mean ERK step times the Jacobian's "
+                 "spectral radius reaches this fraction of the table's real stability interval "
+                 "(and at most 2 events occurred)")
       ->capture_default_str()
       ->group(g);
   app.add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str()->group(g);

@@ -6,6 +6,7 @@
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -301,6 +302,32 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
   }
   system_->unpack_state(N_VGetArrayPointer(h_->y));
   return {flag == ARK_TSTOP_RETURN ? AdvanceStatus::limit : AdvanceStatus::step, t_};
+}
+
+double real_stability_boundary(const std::string& erk_table) {
+  const std::vector<std::string> known = arkode_erk_tables();
+  if (std::find(known.begin(), known.end(), erk_table) == known.end())
+    throw ConfigError("'" + erk_table + "' is not an embedded ARKODE ERK table");
+  ARKodeButcherTable table = ARKodeButcherTable_LoadERKByName(erk_table.c_str());
+  if (!table) throw ConfigError("'" + erk_table + "' could not be loaded");
+  const int s = table->stages;
+  std::vector<double> k(static_cast<std::size_t>(s));
+  // R(z) = 1 + z b^T K with K_i = 1 + z sum_{j<i} a_ij K_j (explicit: A strictly lower).
+  auto amplification = [&](double z) {
+    double r = 1.0;
+    for (int i = 0; i < s; ++i) {
+      double ki = 1.0;
+      for (int j = 0; j < i; ++j) ki += z * table->A[i][j] * k[static_cast<std::size_t>(j)];
+      k[static_cast<std::size_t>(i)] = ki;
+      r += z * table->b[i] * ki;
+    }
+    return std::fabs(r);
+  };
+  constexpr double dz = 1e-3;
+  double boundary = 0.0;
+  while (boundary < 100.0 && amplification(-(boundary + dz)) <= 1.0 + 1e-12) boundary += dz;
+  ARKodeButcherTable_Free(table);
+  return boundary;
 }
 
 double ArkodeIntegrator::current_step() const {

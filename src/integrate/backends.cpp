@@ -74,8 +74,9 @@ IntegratorFactory make_integrator_factory(const BackendOptions& options) {
     const ArkodeOptions erk = options.arkode;
     const CvodeOptions bdf = options.cvode;
     const HybridOptions hybrid = options.hybrid;
-    return [erk, bdf, hybrid]() -> std::unique_ptr<Integrator> {
-      return std::make_unique<HybridIntegrator>(erk, bdf, hybrid);
+    const double interval = real_stability_boundary(erk.table);  // once, not per integrator
+    return [erk, bdf, hybrid, interval]() -> std::unique_ptr<Integrator> {
+      return std::make_unique<HybridIntegrator>(erk, bdf, hybrid, interval);
     };
   }
   ArkodeOptions arkode = options.arkode;

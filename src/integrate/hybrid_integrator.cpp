@@ -6,6 +6,7 @@
 
 #include "jamode/core/error.hpp"
 #include "jamode/system/force_field.hpp"
+#include "jamode/system/jacobian.hpp"
 
 namespace jamode {
 
@@ -16,6 +17,10 @@ void HybridOptions::validate() const {
     msg << "erk-bdf switch decay must lie in (0, 1) (got " << decay << ")";
   else if (max_events < 0)
     msg << "erk-bdf switch max_events must be >= 0 (got " << max_events << ")";
+  else if (stiff_window < 0)
+    msg << "erk-bdf stiffness window must be >= 0 steps (got " << stiff_window << ")";
+  else if (!(stiff_fraction > 0 && stiff_fraction <= 10))
+    msg << "erk-bdf stiffness fraction must lie in (0, 10] (got " << stiff_fraction << ")";
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
@@ -42,12 +47,14 @@ HybridIntegrator::Progress progress_of(const DiskSystem& system) {
 }  // namespace
 
 HybridIntegrator::HybridIntegrator(const ArkodeOptions& erk, const CvodeOptions& bdf,
-                                   const HybridOptions& options)
-    : erk_options_(erk), bdf_options_(bdf), options_(options) {
+                                   const HybridOptions& options, double stability_interval)
+    : erk_options_(erk), bdf_options_(bdf), options_(options),
+      stability_interval_(stability_interval) {
   erk_options_.implicit = false;
   erk_options_.validate();
   bdf_options_.validate();
   options_.validate();
+  if (!(stability_interval_ > 0)) stability_interval_ = real_stability_boundary(erk_options_.table);
 }
 
 HybridIntegrator::~HybridIntegrator() = default;
@@ -57,10 +64,14 @@ void HybridIntegrator::initialize(DiskSystem& system, double t0) {
   system_ = &system;
   bdf_.reset();
   switch_time_ = 0.0;
+  switch_reason_.clear();
   erk_ = std::make_unique<ArkodeIntegrator>(erk_options_);
   erk_->initialize(system, t0);
   steps_since_check_ = 0;
   at_check_ = progress_of(system);
+  calls_since_stiff_check_ = 0;
+  stiff_check_time_ = t0;
+  stiff_check_events_ = at_check_.events;
 }
 
 double HybridIntegrator::time() const {
@@ -68,7 +79,8 @@ double HybridIntegrator::time() const {
   return erk_ ? erk_->time() : 0.0;
 }
 
-void HybridIntegrator::switch_to_bdf() {
+void HybridIntegrator::switch_to_bdf(const char* reason) {
+  switch_reason_ = reason;
   CvodeOptions o = bdf_options_;
   const double h = erk_->current_step();
   if (h > 0) o.initial_step = h;
@@ -77,17 +89,36 @@ void HybridIntegrator::switch_to_bdf() {
   bdf_->initialize(*system_, switch_time_);
 }
 
+bool HybridIntegrator::stiff_now() {
+  const double t = erk_->time();
+  const double mean_step = (t - stiff_check_time_) / static_cast<double>(calls_since_stiff_check_);
+  const std::int64_t events = system_->event_counts().total();
+  const bool quiet = events - stiff_check_events_ <= options_.max_events;
+  calls_since_stiff_check_ = 0;
+  stiff_check_time_ = t;
+  stiff_check_events_ = events;
+  if (!quiet) return false;
+  return mean_step * estimate_spectral_radius(*system_, t) >=
+         options_.stiff_fraction * stability_interval_;
+}
+
 AdvanceResult HybridIntegrator::advance(double t_limit) {
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (bdf_) return bdf_->advance(t_limit);
   const AdvanceResult a = erk_->advance(t_limit);
+  if (a.status == AdvanceStatus::limit) return a;
+  if (options_.stiff_window > 0 && ++calls_since_stiff_check_ >= options_.stiff_window &&
+      stiff_now()) {
+    switch_to_bdf("stiff");
+    return a;
+  }
   if (a.status == AdvanceStatus::step && ++steps_since_check_ >= options_.window) {
     const Progress now = progress_of(*system_);
     steps_since_check_ = 0;
     const bool energy_falls = now.energy <= options_.decay * at_check_.energy;
     const bool balance_improves = now.rel_force <= options_.decay * at_check_.rel_force;
     const bool eventful = now.events - at_check_.events > options_.max_events;
-    if (!energy_falls && !balance_improves && !eventful) switch_to_bdf();
+    if (!energy_falls && !balance_improves && !eventful) switch_to_bdf("stalled");
     at_check_ = now;
   }
   return a;

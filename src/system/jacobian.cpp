@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <utility>
 
 #include "jamode/core/error.hpp"
@@ -289,6 +290,40 @@ void Jacobian::write_csr(std::int64_t* row_ptr, std::int64_t* col_index, double*
   std::copy(pattern_.row_ptr.begin(), pattern_.row_ptr.end(), row_ptr);
   std::copy(pattern_.col_index.begin(), pattern_.col_index.end(), col_index);
   evaluate(t, y, values);
+}
+
+double estimate_spectral_radius(const DiskSystem& system, double t, int iterations) {
+  const Jacobian jacobian(system);
+  const std::size_t n = jacobian.size();
+  if (n == 0 || iterations < 2) return 0.0;
+  std::vector<double> y(n), values(jacobian.nnz()), v(n), w(n);
+  system.pack_state(y.data());
+  jacobian.evaluate(t, y.data(), values.data());
+  const SparsePattern& pattern = jacobian.pattern();
+  // A fixed start with every component nonzero and no symmetry of the layout.
+  for (std::size_t k = 0; k < n; ++k)
+    v[k] = 0.5 + static_cast<double>((k * 2654435761u) % 1024u) / 1024.0;
+  double norm_v = 0.0;
+  for (double x : v) norm_v += x * x;
+  norm_v = std::sqrt(norm_v);
+  for (double& x : v) x /= norm_v;
+  const int averaged = iterations / 2;
+  double log_growth = 0.0;
+  for (int it = 0; it < iterations; ++it) {
+    double norm_w = 0.0;
+    for (std::size_t r = 0; r < n; ++r) {
+      double sum = 0.0;
+      for (std::int64_t q = pattern.row_ptr[r]; q < pattern.row_ptr[r + 1]; ++q)
+        sum += values[static_cast<std::size_t>(q)] * v[static_cast<std::size_t>(pattern.col_index[q])];
+      w[r] = sum;
+      norm_w += sum * sum;
+    }
+    norm_w = std::sqrt(norm_w);
+    if (!(norm_w > 0.0)) return 0.0;  // J v = 0: nothing moves along v
+    if (it >= iterations - averaged) log_growth += std::log(norm_w);
+    for (std::size_t r = 0; r < n; ++r) v[r] = w[r] / norm_w;
+  }
+  return std::exp(log_growth / averaged);
 }
 
 }  // namespace jamode

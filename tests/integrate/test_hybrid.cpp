@@ -1,8 +1,10 @@
-// erk-bdf (integrate/hybrid_integrator): ERK while the flow makes progress,
-// BDF once it has stalled. The switch rule is checked at its two extremes
-// (a rule that never sees progress switches after exactly one window; one
-// that sees any decrease as progress never switches), the handover keeps the
-// trajectory (same endpoint as pure ERK) and the statistics add up.
+// erk-bdf (integrate/hybrid_integrator): ERK while the flow makes progress
+// and ERK's step is set by accuracy, BDF once the flow has stalled or turned
+// stiff. The stall rule is checked at its two extremes (a rule that never
+// sees progress switches after exactly one window; one that sees any
+// decrease as progress never switches), the stiffness rule against the
+// stability interval of the table, the handover keeps the trajectory (same
+// endpoint as pure ERK) and the statistics add up.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -52,6 +54,7 @@ TEST_CASE("erk-bdf: a rule that never sees progress switches after exactly one w
   rule.window = 50;
   rule.decay = 1e-300;                                    // no window ever falls that far
   rule.max_events = std::numeric_limits<std::int64_t>::max();  // never "eventful"
+  rule.stiff_window = 0;  // the stall rule alone
   DiskSystem hybrid_system(start, ModelParams{}, DiskSystemOptions{});
   HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
   hybrid.initialize(hybrid_system, 0.0);
@@ -70,6 +73,7 @@ TEST_CASE("erk-bdf: a rule that never sees progress switches after exactly one w
     ++calls;
   }
   REQUIRE(hybrid.switched());
+  CHECK(hybrid.switch_reason() == "stalled");
   CHECK(hybrid.switch_time() == erk.time());  // same steps, same bits
   CHECK(hybrid.time() == hybrid.switch_time());
   // BDF takes it from there to mechanical stability.
@@ -86,6 +90,7 @@ TEST_CASE("erk-bdf: a rule that counts any decrease as progress stays on ERK",
   HybridOptions rule;
   rule.window = 50;
   rule.decay = 1.0 - 1e-15;
+  rule.stiff_window = 0;  // the stall rule alone
   DiskSystem system(start, ModelParams{}, DiskSystemOptions{});
   HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
   hybrid.initialize(system, 0.0);
@@ -103,6 +108,7 @@ TEST_CASE("erk-bdf: the handover keeps the trajectory - same endpoint as ERK alo
   rule.window = 100;
   rule.decay = 1e-300;  // switch early, in the eventful transient
   rule.max_events = std::numeric_limits<std::int64_t>::max();
+  rule.stiff_window = 0;  // at the stall check, not a stiffness check
   DiskSystem a(start, ModelParams{}, DiskSystemOptions{});
   HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
   hybrid.initialize(a, 0.0);
@@ -123,6 +129,50 @@ TEST_CASE("erk-bdf: the handover keeps the trajectory - same endpoint as ERK alo
   CHECK(c.delta_r < 1e-6);
 }
 
+TEST_CASE("erk-bdf: a stiff flow is handed to BDF - at the same endpoint as ERK alone",
+          "[integrate][hybrid]") {
+  // A dense random packing relaxing to a jammed state: near the end the
+  // force balance converges along the softest mode while the stiffest holds
+  // ERK at its stability limit. The stall rule is disabled (any decrease is
+  // progress) and events never block, so only the stiffness rule can switch.
+  const Packing start = test::random_packing(32, 0.86, 8, 0.1);
+  HybridOptions rule;
+  rule.decay = 1.0 - 1e-15;
+  rule.max_events = std::numeric_limits<std::int64_t>::max();
+  DiskSystem a(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
+  hybrid.initialize(a, 0.0);
+  REQUIRE(relax(hybrid, a) >= 0);
+  REQUIRE(hybrid.switched());
+  CHECK(hybrid.switch_reason() == "stiff");
+
+  // With the threshold out of reach (10 stability intervals) it stays on ERK.
+  rule.stiff_fraction = 10.0;
+  DiskSystem b(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator erk_only(erk_options(), bdf_options(), rule);
+  erk_only.initialize(b, 0.0);
+  REQUIRE(relax(erk_only, b) >= 0);
+  CHECK_FALSE(erk_only.switched());
+  CHECK(hybrid.stats().steps < erk_only.stats().steps);
+
+  const PackingComparison c = compare_packings(a.packing(), b.packing());
+  INFO("Delta r " << c.delta_r);
+  CHECK(c.same_network);
+  CHECK(c.delta_r < 1e-6);
+}
+
+TEST_CASE("Real stability intervals of explicit tables", "[integrate][hybrid]") {
+  // R(z) = sum_k z^k / k! for explicit methods of order p = s <= 4 (Heun,
+  // Bogacki-Shampine's 3rd-order solution); Dormand-Prince's 7-stage R has
+  // the known interval 3.31.
+  CHECK_THAT(real_stability_boundary("ARKODE_HEUN_EULER_2_1_2"), Catch::Matchers::WithinAbs(2.0, 2e-3));
+  CHECK_THAT(real_stability_boundary("ARKODE_BOGACKI_SHAMPINE_4_2_3"),
+             Catch::Matchers::WithinAbs(2.5127, 2e-3));
+  CHECK_THAT(real_stability_boundary("ARKODE_DORMAND_PRINCE_7_4_5"),
+             Catch::Matchers::WithinAbs(3.3066, 2e-3));
+  CHECK_THROWS_AS(real_stability_boundary("ARKODE_NO_SUCH_TABLE"), ConfigError);
+}
+
 TEST_CASE("erk-bdf: bad switch options are rejected with the field named",
           "[integrate][hybrid]") {
   HybridOptions o;
@@ -137,6 +187,14 @@ TEST_CASE("erk-bdf: bad switch options are rejected with the field named",
   o.max_events = -1;
   CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
                     Catch::Matchers::Contains("max_events"));
+  o = HybridOptions{};
+  o.stiff_window = -1;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("stiffness window"));
+  o = HybridOptions{};
+  o.stiff_fraction = 0.0;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("stiffness fraction"));
   DiskSystemOptions inertial;
   inertial.dynamics = Dynamics::inertial;
   DiskSystem system(test::random_packing(8, 0.8, 1, 0.1), ModelParams{}, inertial);

@@ -321,3 +321,44 @@ TEST_CASE("Jacobian evaluation cost", "[.][slow][jacobian_timing]") {
     }
   }
 }
+
+TEST_CASE("Spectral radius estimate of a frictionless pair is 2K/(sigma b)", "[jacobian][system]") {
+  // Two unit disks at r = 0.9 along x: the relative coordinate relaxes at
+  // rate 2K/(sigma b) = 2, the transverse one grows at 2 f_n/(r b) = 0.22 and
+  // the centre of mass does not move; rho = 2.
+  Packing p;
+  p.diameters = {1.0, 1.0};
+  p.box = Box{6.0, 0.0};
+  p.positions = {Vec2{3.45, 3.0}, Vec2{2.55, 3.0}};
+  p.angles = {0.0, 0.0};
+  p.mu = 0.0;
+  p.contacts = {Contact{0, 1, 0.0, false}};
+  const DiskSystem system(p, ModelParams{}, DiskSystemOptions{});
+  REQUIRE(system.size() == 4);
+  CHECK_THAT(estimate_spectral_radius(system, 0.0), WithinAbs(2.0, 1e-9));
+}
+
+TEST_CASE("Spectral radius estimate bounds the growth of J on a random frictional packing",
+          "[jacobian][system]") {
+  // Power iteration from below: rho_est <= ||J||_inf (Gershgorin), and it is
+  // not far below it on a packing whose contacts all have similar stiffness.
+  const DiskSystem system(test::random_packing(32, 0.86, 3, 0.1), ModelParams{},
+                          DiskSystemOptions{});
+  const Jacobian jacobian(system);
+  std::vector<double> y(jacobian.size()), values(jacobian.nnz());
+  system.pack_state(y.data());
+  jacobian.evaluate(0.0, y.data(), values.data());
+  double gershgorin = 0.0;
+  const SparsePattern& pattern = jacobian.pattern();
+  for (std::size_t r = 0; r < pattern.n_rows(); ++r) {
+    double sum = 0.0;
+    for (auto q = pattern.row_ptr[r]; q < pattern.row_ptr[r + 1]; ++q)
+      sum += std::fabs(values[static_cast<std::size_t>(q)]);
+    gershgorin = std::max(gershgorin, sum);
+  }
+  const double rho = estimate_spectral_radius(system, 0.0);
+  INFO("rho " << rho << ", Gershgorin bound " << gershgorin);
+  CHECK(rho <= gershgorin);
+  CHECK(rho > 0.1 * gershgorin);
+  CHECK(estimate_spectral_radius(system, 0.0) == rho);  // deterministic
+}

@@ -92,5 +92,10 @@ class ArkodeIntegrator final : public Integrator {
 std::vector<std::string> arkode_erk_tables();
 /// The implicit (DIRK) tables selectable by name.
 std::vector<std::string> arkode_dirk_tables();
+/// The length of the real stability interval [-b, 0] of an explicit table:
+/// the largest b with |R(z)| <= 1 on all of [-b, 0], R the stability
+/// polynomial of the table's solution weights (3.31 for Dormand-Prince 5).
+/// Throws ConfigError for an unknown name.
+double real_stability_boundary(const std::string& erk_table);
 
 }  // namespace jamode

@@ -13,21 +13,31 @@
 //   its stability limit and its force residual floors at the tolerance (it
 //   hit a 2e7-step cap at relative residual 5e-6), where BDF converges in a
 //   few dozen steps.
-// The switch rule: every `window` accepted ERK steps the potential energy U
-// and the force balance max_i |F_i| / <f_n> are compared with their values
-// one window earlier. While either fell by the factor `decay`, ERK is making
-// progress: an unjammed trial relaxing to U = 0 (U falls, the relative
-// balance stays ~0.3-1 as the decay is self-similar), or a dense packing
-// relaxing at U/N ~ 1e-4 (U levels off, the balance improves). A window with
-// more than `max_events` events also stays on ERK: BDF restarts at order 1
-// after each (an energy-and-balance rule alone handed the dense relaxation
-// scenes to BDF in their eventful transient and cost 25x there). When none
-// of the three holds, the flow has slowed to a creep or ERK has reached its
-// floor, and the rest of the run is handed to BDF, once, at the current
-// state and time, with ERK's last step as BDF's first.
+// Two switch rules, either of which hands the rest of the run to BDF, once,
+// at the current state and time, with ERK's last step as BDF's first:
+// - Stiffness: every `stiff_window` ERK steps, the mean step of the window
+//   times an estimate of the Jacobian's spectral radius rho (power iteration,
+//   jacobian.hpp) is compared with the explicit table's real stability
+//   interval (3.31 for Dormand-Prince). At `stiff_fraction` of it or more,
+//   ERK's step is set by stability, not accuracy: an unjammed trial at
+//   phi = 0.78 decays along a mode of rate ~0.03 while rho ~ 4.4 holds ERK
+//   at h ~ 0.7 (h rho = 3.1) for 1100 of its 1460 steps, where BDF's step
+//   grows to 15 (docs/ENGINE.md, "Stiffness switch").
+// - Stall: every `window` accepted ERK steps the potential energy U and the
+//   force balance max_i |F_i| / <f_n> are compared with their values one
+//   window earlier. While either fell by the factor `decay`, ERK is making
+//   progress: an unjammed trial relaxing to U = 0 (U falls, the relative
+//   balance stays ~0.3-1 as the decay is self-similar), or a dense packing
+//   relaxing at U/N ~ 1e-4 (U levels off, the balance improves). When
+//   neither did, the flow has slowed to a creep or ERK has reached its floor.
+// Neither rule fires in a window with more than `max_events` events: BDF
+// restarts at order 1 after each (an energy-and-balance rule alone handed the
+// dense relaxation scenes to BDF in their eventful transient and cost 25x
+// there).
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include "jamode/integrate/arkode_integrator.hpp"
 #include "jamode/integrate/cvode_integrator.hpp"
@@ -38,13 +48,17 @@ struct HybridOptions {
   std::int64_t window = 200;  ///< accepted ERK steps between energy checks
   double decay = 0.1;         ///< switch if U fell by less than this factor
   std::int64_t max_events = 2;  ///< ... and the window had at most this many events
+  std::int64_t stiff_window = 50;  ///< ERK steps between stiffness checks (0: never)
+  double stiff_fraction = 0.6;     ///< switch at mean h * rho >= this * stability interval
   void validate() const;
 };
 
 class HybridIntegrator final : public Integrator {
  public:
+  /// `stability_interval`: the ERK table's real_stability_boundary(), or 0
+  /// to compute it here.
   HybridIntegrator(const ArkodeOptions& erk, const CvodeOptions& bdf,
-                   const HybridOptions& options);
+                   const HybridOptions& options, double stability_interval = 0.0);
   ~HybridIntegrator() override;
   std::string name() const override { return "erk-bdf"; }
   void initialize(DiskSystem& system, double t0) override;
@@ -54,6 +68,8 @@ class HybridIntegrator final : public Integrator {
   /// Whether the run has been handed to BDF (and at what time).
   bool switched() const { return static_cast<bool>(bdf_); }
   double switch_time() const { return switch_time_; }
+  /// "stiff" or "stalled" once switched, empty before.
+  const std::string& switch_reason() const { return switch_reason_; }
 
   /// What the switch rule watches.
   struct Progress {
@@ -63,7 +79,8 @@ class HybridIntegrator final : public Integrator {
   };
 
  private:
-  void switch_to_bdf();
+  void switch_to_bdf(const char* reason);
+  bool stiff_now();
 
   ArkodeOptions erk_options_;
   CvodeOptions bdf_options_;
@@ -74,6 +91,11 @@ class HybridIntegrator final : public Integrator {
   std::int64_t steps_since_check_ = 0;
   Progress at_check_;
   double switch_time_ = 0.0;
+  std::string switch_reason_;
+  double stability_interval_ = 0.0;  // of the ERK table
+  std::int64_t calls_since_stiff_check_ = 0;
+  double stiff_check_time_ = 0.0;
+  std::int64_t stiff_check_events_ = 0;
 };
 
 }  // namespace jamode

@@ -133,4 +133,12 @@ class Jacobian {
   mutable std::vector<double> spin_;
 };
 
+/// An estimate of the spectral radius of J at the system's current state:
+/// power iteration from a fixed start vector (deterministic), the growth rate
+/// averaged over the last half of `iterations` matrix-vector products (the
+/// frictional J is not symmetric and its leading eigenvalues may be a complex
+/// pair, around which single ratios oscillate). What an explicit method's
+/// stability limit is set by (erk-bdf's stiffness test).
+double estimate_spectral_radius(const DiskSystem& system, double t, int iterations = 30);
+
 }  // namespace jamode
