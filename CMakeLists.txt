@@ -33,6 +33,7 @@ add_library(jamode_lib STATIC
   src/integrate/arkode_integrator.cpp
   src/integrate/cvode_integrator.cpp
   src/integrate/verlet_integrator.cpp
+  src/integrate/euler_integrator.cpp
   src/integrate/discrete_contacts.cpp
   src/integrate/fire_integrator.cpp
   src/integrate/hybrid_integrator.cpp

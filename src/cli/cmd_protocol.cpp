@@ -55,6 +55,7 @@ struct ProtocolArgs {
   BackendOptions backend;
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
+  double dt = 0.0;  ///< 0: each fixed-step backend's own default
   ModelParams model;
   MinimizerOptions minimizer;
   std::string stop = "strict";
@@ -125,7 +126,8 @@ void validate(ProtocolArgs& a) {
   named("--force-tol/--kinetic-tol/--energy-floor/--max-steps/--max-wall",
         [&] { a.minimizer.validate(); });
   a.backend.set_tolerances(a.atol, a.rtol);
-  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction", [&] { a.backend.validate(); });
+  if (a.dt != 0.0) a.backend.set_time_step(a.dt);
+  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
   a.jamming.certify = !a.no_certify;
@@ -161,7 +163,9 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["switch_decay"] = exact(a.backend.hybrid.decay);
   p["stiff_window"] = std::to_string(a.backend.hybrid.stiff_window);
   p["stiff_fraction"] = exact(a.backend.hybrid.stiff_fraction);
+  p["return_window"] = std::to_string(a.backend.hybrid.return_window);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
+  p["euler_dt"] = exact(a.backend.euler.dt);
   p["mass"] = exact(a.model.mass);
   p["stop"] = a.stop;
   p["force_tol"] = exact(a.minimizer.force_tol);
@@ -476,6 +480,33 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
 
 }  // namespace
 
+void add_switch_options(CLI::App& app, HybridOptions& hybrid, const std::string& g) {
+  app.add_option("--switch-window", hybrid.window,
+                 "erk-bdf: accepted ERK steps between progress checks")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--switch-decay", hybrid.decay,
+                 "erk-bdf: hand over to BDF after a window in which neither U nor max|F|/<f_n> fell by "
+                 "this factor and at most 2 events occurred")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--stiff-window", hybrid.stiff_window,
+                 "erk-bdf: ERK steps between stiffness checks (0: none)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--stiff-fraction", hybrid.stiff_fraction,
+                 "erk-bdf: hand over to BDF when a window's mean ERK step times the Jacobian's "
+                 "spectral radius reaches this fraction of the table's real stability interval "
+                 "(and at most 2 events occurred)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--return-window", hybrid.return_window,
+                 "erk-bdf: hand back to ERK when a BDF phase meets more than 2 events within this "
+                 "many of its steps (0: never; measured no gain at N <= 128 so far)")
+      ->capture_default_str()
+      ->group(g);
+}
+
 void add_protocol_options(CLI::App& app, Context& ctx) {
   auto a = std::make_shared<ProtocolArgs>();
   const char* g = "Protocol run (jamode --protocol compress|shear|A|B)";
@@ -550,26 +581,8 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   app.add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
       ->capture_default_str()
       ->group(g);
-  app.add_option("--switch-window", a->backend.hybrid.window,
-                 "erk-bdf: accepted ERK steps between progress checks")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--switch-decay", a->backend.hybrid.decay,
-                 "erk-bdf: hand over to BDF after a window in which neither U nor max|F|/<f_n> fell by "
-                 "this factor and at most 2 events occurred")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--stiff-window", a->backend.hybrid.stiff_window,
-                 "erk-bdf: ERK steps between stiffness checks (0: none)")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--stiff-fraction", a->backend.hybrid.stiff_fraction,
-                 "erk-bdf: hand over to BDF when a window's mean ERK step times the Jacobian's "
-                 "spectral radius reaches this fraction of the table's real stability interval "
-                 "(and at most 2 events occurred)")
-      ->capture_default_str()
-      ->group(g);
-  app.add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str()->group(g);
+  add_switch_options(app, a->backend.hybrid, g);
+  app.add_option("--dt", a->dt, "time step of the fixed-step backends (default: verlet 0.05, euler 0.1)")->group(g);
   app.add_option("--mass", a->model.mass, "disk mass of the inertial model (verlet, fire)")
       ->capture_default_str()
       ->group(g);

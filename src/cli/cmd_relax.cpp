@@ -24,6 +24,7 @@ struct RelaxArgs {
   ModelParams model;
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
+  double dt = 0.0;  ///< 0: each fixed-step backend's own default
   std::string klu_ordering = "amd";
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
@@ -45,6 +46,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
   a.backend.set_tolerances(a.atol, a.rtol);
+  if (a.dt != 0.0) a.backend.set_time_step(a.dt);
   a.backend.set_klu_ordering(a.klu_ordering);
   a.backend.validate();
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
@@ -126,7 +128,8 @@ void add_relax_command(CLI::App& app, Context& ctx) {
                   "ARKODE implicit table (arkode-dirk)")
       ->check(CLI::IsMember(arkode_dirk_tables()))
       ->capture_default_str();
-  cmd->add_option("--dt", a->backend.verlet.dt, "time step (verlet)")->capture_default_str();
+  add_switch_options(*cmd, a->backend.hybrid, "Options");
+  cmd->add_option("--dt", a->dt, "time step of the fixed-step backends (default: verlet 0.05, euler 0.1)");
   cmd->add_option("--mass", a->model.mass,
                   "disk mass m of the inertial model (verlet; the overdamped model is m -> 0)")
       ->capture_default_str();

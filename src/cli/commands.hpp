@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 
+#include "jamode/integrate/hybrid_integrator.hpp"
 #include "jamode/integrate/integrator.hpp"
 #include "jamode/io/packing_file.hpp"
 
@@ -24,6 +25,8 @@ void add_draw_command(CLI::App& app, Context& context);
 void add_relax_command(CLI::App& app, Context& context);
 /// The main job: --protocol and its options on the top-level app.
 void add_protocol_options(CLI::App& app, Context& context);
+/// erk-bdf's switch-rule options (--switch-window ... --return-window) in group `g`.
+void add_switch_options(CLI::App& app, HybridOptions& hybrid, const std::string& g);
 
 /// JSON text of a string and of a number (null for non-finite values).
 std::string json_string(const std::string& s);

@@ -277,14 +277,7 @@ void ArkodeIntegrator::restart(bool size_changed) {
 }
 
 AdvanceResult ArkodeIntegrator::advance(double t_limit) {
-  const auto start = std::chrono::steady_clock::now();
-  struct Timer {
-    double& total;
-    std::chrono::steady_clock::time_point start;
-    ~Timer() {
-      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  } timer{wall_, start};
+  const ScopedTimer timer(wall_);
 
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};

@@ -7,7 +7,7 @@
 namespace jamode {
 
 std::vector<std::string> backend_names() {
-  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "erk-bdf", "verlet", "fire"};
+  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "erk-bdf", "verlet", "euler", "fire"};
 }
 
 void BackendOptions::validate() const {
@@ -20,6 +20,7 @@ void BackendOptions::validate() const {
   arkode.validate();
   cvode.validate();
   verlet.validate();
+  euler.validate();
   fire.validate();
   hybrid.validate();
 }
@@ -57,6 +58,12 @@ IntegratorFactory make_integrator_factory(const BackendOptions& options) {
     const VerletOptions verlet = options.verlet;
     return [verlet]() -> std::unique_ptr<Integrator> {
       return std::make_unique<VerletIntegrator>(verlet);
+    };
+  }
+  if (options.name == "euler") {
+    const EulerOptions euler = options.euler;
+    return [euler]() -> std::unique_ptr<Integrator> {
+      return std::make_unique<EulerIntegrator>(euler);
     };
   }
   if (options.name == "fire") {

@@ -219,13 +219,7 @@ void CvodeIntegrator::initialize(DiskSystem& system, double t0) {
 }
 
 AdvanceResult CvodeIntegrator::advance(double t_limit) {
-  struct Timer {
-    double& total;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    ~Timer() {
-      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  } timer{wall_};
+  const ScopedTimer timer(wall_);
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
   if (std::isfinite(t_limit)) check(CVodeSetStopTime(h_->mem, t_limit), "CVodeSetStopTime");
@@ -251,6 +245,12 @@ AdvanceResult CvodeIntegrator::advance(double t_limit) {
   }
   system_->unpack_state(N_VGetArrayPointer(h_->y));
   return {flag == CV_TSTOP_RETURN ? AdvanceStatus::limit : AdvanceStatus::step, t_};
+}
+
+double CvodeIntegrator::current_step() const {
+  sunrealtype h = 0;
+  if (h_->mem) CVodeGetCurrentStep(h_->mem, &h);
+  return h;
 }
 
 SolverStats CvodeIntegrator::stats() const {

@@ -220,13 +220,7 @@ void FireIntegrator::publish() {
 }
 
 AdvanceResult FireIntegrator::advance(double t_limit) {
-  struct Timer {
-    double& total;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    ~Timer() {
-      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  } timer{wall_};
+  const ScopedTimer timer(wall_);
 
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
@@ -255,10 +249,7 @@ AdvanceResult FireIntegrator::advance(double t_limit) {
       reset = true;
     }
   }
-  // Land on t_limit instead of leaving a sliver of a step after it.
-  const double remaining = t_limit - t_;
-  const bool last = remaining <= dt_ * (1.0 + 1e-9);
-  const double h = last ? remaining : dt_;
+  const auto [h, last] = fixed_step(t_, t_limit, dt_);
   step(h, events);
   last_step_ = h;
   t_ = last ? t_limit : t_ + h;

@@ -21,6 +21,10 @@ void HybridOptions::validate() const {
     msg << "erk-bdf stiffness window must be >= 0 steps (got " << stiff_window << ")";
   else if (!(stiff_fraction > 0 && stiff_fraction <= 10))
     msg << "erk-bdf stiffness fraction must lie in (0, 10] (got " << stiff_fraction << ")";
+  else if (return_events < 0)
+    msg << "erk-bdf return_events must be >= 0 (got " << return_events << ")";
+  else if (return_window < 0)
+    msg << "erk-bdf return window must be >= 0 BDF steps (got " << return_window << ")";
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
@@ -65,10 +69,18 @@ void HybridIntegrator::initialize(DiskSystem& system, double t0) {
   bdf_.reset();
   switch_time_ = 0.0;
   switch_reason_.clear();
-  erk_ = std::make_unique<ArkodeIntegrator>(erk_options_);
-  erk_->initialize(system, t0);
+  switches_to_bdf_ = returns_to_erk_ = 0;
+  finished_ = SolverStats{};
+  start_erk(t0, erk_options_.initial_step);
+}
+
+void HybridIntegrator::start_erk(double t0, double initial_step) {
+  ArkodeOptions o = erk_options_;
+  if (initial_step > 0) o.initial_step = initial_step;
+  erk_ = std::make_unique<ArkodeIntegrator>(o);
+  erk_->initialize(*system_, t0);
   steps_since_check_ = 0;
-  at_check_ = progress_of(system);
+  at_check_ = progress_of(*system_);
   calls_since_stiff_check_ = 0;
   stiff_check_time_ = t0;
   stiff_check_events_ = at_check_.events;
@@ -79,14 +91,48 @@ double HybridIntegrator::time() const {
   return erk_ ? erk_->time() : 0.0;
 }
 
+namespace {
+
+/// The counters an integrator keeps itself (the system keeps RHS, roots, events).
+SolverStats own_counters(const SolverStats& s) {
+  SolverStats o;
+  o.steps = s.steps;
+  o.failed_steps = s.failed_steps;
+  o.jac_evals = s.jac_evals;
+  o.lin_setups = s.lin_setups;
+  o.lin_solves = s.lin_solves;
+  o.restarts = s.restarts;
+  o.resizes = s.resizes;
+  o.wall_seconds = s.wall_seconds;
+  return o;
+}
+
+}  // namespace
+
 void HybridIntegrator::switch_to_bdf(const char* reason) {
-  switch_reason_ = reason;
+  if (switches_to_bdf_++ == 0) {
+    switch_reason_ = reason;
+    switch_time_ = erk_->time();
+  }
   CvodeOptions o = bdf_options_;
   const double h = erk_->current_step();
   if (h > 0) o.initial_step = h;
-  switch_time_ = erk_->time();
+  const double t = erk_->time();
+  finished_ += own_counters(erk_->stats());
+  erk_.reset();
   bdf_ = std::make_unique<CvodeIntegrator>(o);
-  bdf_->initialize(*system_, switch_time_);
+  bdf_->initialize(*system_, t);
+  bdf_calls_ = 0;
+  bdf_window_events_ = system_->event_counts().total();
+}
+
+void HybridIntegrator::return_to_erk() {
+  ++returns_to_erk_;
+  const double t = bdf_->time();
+  const double h = bdf_->current_step();
+  finished_ += own_counters(bdf_->stats());
+  bdf_.reset();
+  start_erk(t, h);
 }
 
 bool HybridIntegrator::stiff_now() {
@@ -104,7 +150,18 @@ bool HybridIntegrator::stiff_now() {
 
 AdvanceResult HybridIntegrator::advance(double t_limit) {
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
-  if (bdf_) return bdf_->advance(t_limit);
+  if (bdf_) {
+    const AdvanceResult a = bdf_->advance(t_limit);
+    if (a.status != AdvanceStatus::limit && options_.return_window > 0 &&
+        ++bdf_calls_ >= options_.return_window) {
+      const std::int64_t events = system_->event_counts().total();
+      const bool eventful = events - bdf_window_events_ > options_.return_events;
+      bdf_calls_ = 0;
+      bdf_window_events_ = events;
+      if (eventful) return_to_erk();
+    }
+    return a;
+  }
   const AdvanceResult a = erk_->advance(t_limit);
   if (a.status == AdvanceStatus::limit) return a;
   if (options_.stiff_window > 0 && ++calls_since_stiff_check_ >= options_.stiff_window &&
@@ -125,23 +182,16 @@ AdvanceResult HybridIntegrator::advance(double t_limit) {
 }
 
 SolverStats HybridIntegrator::stats() const {
-  // The system counts RHS and root evaluations and events for both phases;
+  // The system counts RHS and root evaluations and events for every phase;
   // the integrators' own counters (steps, failures, linear algebra, restarts,
-  // wall time) add up.
-  SolverStats s = erk_ ? erk_->stats() : SolverStats{};
-  if (bdf_) {
-    const SolverStats b = bdf_->stats();
-    s.steps += b.steps;
-    s.failed_steps += b.failed_steps;
-    s.jac_evals += b.jac_evals;
-    s.lin_setups += b.lin_setups;
-    s.lin_solves += b.lin_solves;
-    s.restarts += b.restarts;
-    s.resizes += b.resizes;
-    s.wall_seconds += b.wall_seconds;
-    s.rhs_evals = b.rhs_evals;
-    s.root_evals = b.root_evals;
-    s.events = b.events;
+  // wall time) add up over the phases.
+  SolverStats s = finished_;
+  if (erk_) s += own_counters(erk_->stats());
+  if (bdf_) s += own_counters(bdf_->stats());
+  if (system_) {
+    s.rhs_evals = system_->rhs_evaluations();
+    s.root_evals = system_->root_evaluations();
+    s.events = system_->event_counts();
   }
   return s;
 }

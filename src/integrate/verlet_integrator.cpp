@@ -205,20 +205,11 @@ void VerletIntegrator::publish() {
 }
 
 AdvanceResult VerletIntegrator::advance(double t_limit) {
-  struct Timer {
-    double& total;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    ~Timer() {
-      total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  } timer{wall_};
+  const ScopedTimer timer(wall_);
 
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
-  // Land on t_limit instead of leaving a sliver of a step after it.
-  const double remaining = t_limit - t_;
-  const bool last = remaining <= options_.dt * (1.0 + 1e-9);
-  const double h = last ? remaining : options_.dt;
+  const auto [h, last] = fixed_step(t_, t_limit, options_.dt);
   step(h);
   t_ = last ? t_limit : t_ + h;
   publish();

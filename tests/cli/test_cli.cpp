@@ -323,7 +323,7 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "shear", "--gamma-max", "-1"}, "gamma_max"},
       {{"--protocol", "compress", "--u-tol", "0"}, "u_tol"},
       {{"--protocol", "compress", "--stop", "soon"}, "--stop"},
-      {{"--protocol", "compress", "--integrator", "euler"}, "--integrator"},
+      {{"--protocol", "compress", "--integrator", "rk4"}, "--integrator"},
       {{"--protocol", "compress", "--atol", "-1"}, "atol"},
       {{"--protocol", "A"}, "--input"},
       {{"--protocol", "B", "--input", "/nonexistent/file.h5"}, "file.h5"},

@@ -161,6 +161,42 @@ TEST_CASE("erk-bdf: a stiff flow is handed to BDF - at the same endpoint as ERK 
   CHECK(c.delta_r < 1e-6);
 }
 
+TEST_CASE("erk-bdf: an eventful BDF phase hands back to ERK - same endpoint as ERK alone",
+          "[integrate][hybrid]") {
+  // The stall rule switches in the eventful transient (as in the handover
+  // test above); a return window of 5 BDF steps with one event hands back.
+  const Packing start = test::random_packing(32, 0.86, 7, 0.1);
+  HybridOptions rule;
+  rule.window = 100;
+  rule.decay = 1e-300;
+  rule.max_events = std::numeric_limits<std::int64_t>::max();
+  rule.return_events = 0;
+  rule.stiff_window = 0;
+  rule.return_window = 5;
+  DiskSystem a(start, ModelParams{}, DiskSystemOptions{});
+  HybridIntegrator hybrid(erk_options(), bdf_options(), rule);
+  hybrid.initialize(a, 0.0);
+  REQUIRE(relax(hybrid, a) >= 0);
+  CHECK(hybrid.switches_to_bdf() >= 1);
+  CHECK(hybrid.returns_to_erk() >= 1);
+  CHECK(hybrid.returns_to_erk() <= hybrid.switches_to_bdf());
+  const SolverStats s = hybrid.stats();
+  CHECK(s.lin_setups > 0);
+
+  DiskSystem b(start, ModelParams{}, DiskSystemOptions{});
+  ArkodeIntegrator erk(erk_options());
+  erk.initialize(b, 0.0);
+  REQUIRE(relax(erk, b) >= 0);
+  const PackingComparison c = compare_packings(a.packing(), b.packing());
+  INFO("Delta r " << c.delta_r);
+  CHECK(c.same_network);
+  CHECK(c.delta_r < 1e-6);
+  // The phases' own counters add up: more steps than ERK alone would need
+  // only by what BDF and the restarts cost, and every phase is counted.
+  CHECK(s.steps > 0);
+  CHECK(s.rhs_evals == a.rhs_evaluations());
+}
+
 TEST_CASE("Real stability intervals of explicit tables", "[integrate][hybrid]") {
   // R(z) = sum_k z^k / k! for explicit methods of order p = s <= 4 (Heun,
   // Bogacki-Shampine's 3rd-order solution); Dormand-Prince's 7-stage R has
@@ -191,6 +227,10 @@ TEST_CASE("erk-bdf: bad switch options are rejected with the field named",
   o.stiff_window = -1;
   CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
                     Catch::Matchers::Contains("stiffness window"));
+  o = HybridOptions{};
+  o.return_window = -1;
+  CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),
+                    Catch::Matchers::Contains("return window"));
   o = HybridOptions{};
   o.stiff_fraction = 0.0;
   CHECK_THROWS_WITH(HybridIntegrator(erk_options(), bdf_options(), o),

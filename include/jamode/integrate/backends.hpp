@@ -7,6 +7,7 @@
 
 #include "jamode/integrate/arkode_integrator.hpp"
 #include "jamode/integrate/cvode_integrator.hpp"
+#include "jamode/integrate/euler_integrator.hpp"
 #include "jamode/integrate/fire_integrator.hpp"
 #include "jamode/integrate/hybrid_integrator.hpp"
 #include "jamode/integrate/verlet_integrator.hpp"
@@ -20,6 +21,7 @@ struct BackendOptions {
   ArkodeOptions arkode;
   CvodeOptions cvode;
   VerletOptions verlet;
+  EulerOptions euler;  ///< fixed-step overdamped baseline
   FireOptions fire;  ///< a minimizer, not the dynamics: callers label its packings
   HybridOptions hybrid;  ///< erk-bdf: when ERK hands over to BDF
   /// Sets the absolute and relative tolerances of every adaptive backend.
@@ -27,6 +29,8 @@ struct BackendOptions {
     arkode.atol = cvode.atol = atol;
     arkode.rtol = cvode.rtol = rtol;
   }
+  /// Sets the step of every fixed-step backend (verlet, euler).
+  void set_time_step(double dt) { verlet.dt = euler.dt = dt; }
   /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".
   void set_klu_ordering(const std::string& ordering);
   /// The absolute tolerance of the selected backend (0 for fixed-step ones).

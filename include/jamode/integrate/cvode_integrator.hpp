@@ -52,6 +52,8 @@ class CvodeIntegrator final : public Integrator {
   AdvanceResult advance(double t_limit) override;
   double time() const override { return t_; }
   SolverStats stats() const override;
+  /// The step size the solver would try next (0 before initialize()).
+  double current_step() const;
 
   struct Callbacks;
 

@@ -33,7 +33,11 @@
 // Neither rule fires in a window with more than `max_events` events: BDF
 // restarts at order 1 after each (an energy-and-balance rule alone handed the
 // dense relaxation scenes to BDF in their eventful transient and cost 25x
-// there).
+// there). For the same reason a BDF phase that meets more than
+// `return_events` events within `return_window` of its steps can hand the run back to ERK, at
+// the current state and time with BDF's step as ERK's first; the rules above
+// then apply again. (A contact change re-creates CVODE and refactors KLU
+// from scratch, and BDF climbs back from order 1.)
 #pragma once
 
 #include <memory>
@@ -50,6 +54,11 @@ struct HybridOptions {
   std::int64_t max_events = 2;  ///< ... and the window had at most this many events
   std::int64_t stiff_window = 50;  ///< ERK steps between stiffness checks (0: never)
   double stiff_fraction = 0.6;     ///< switch at mean h * rho >= this * stability interval
+  /// BDF steps per event count (0: never return to ERK). Off by default: on
+  /// the N = 32 compression (seed 1) and the N = 128 relaxation scene it
+  /// changed neither phi_J nor the cost beyond noise (docs/ENGINE.md).
+  std::int64_t return_window = 0;
+  std::int64_t return_events = 2;  ///< ... when a window has more events than this
   void validate() const;
 };
 
@@ -65,11 +74,16 @@ class HybridIntegrator final : public Integrator {
   AdvanceResult advance(double t_limit) override;
   double time() const override;
   SolverStats stats() const override;
-  /// Whether the run has been handed to BDF (and at what time).
-  bool switched() const { return static_cast<bool>(bdf_); }
+  /// Whether the run has been handed to BDF at least once (and first when, and why:
+  /// "stiff" or "stalled").
+  bool switched() const { return switches_to_bdf_ > 0; }
   double switch_time() const { return switch_time_; }
-  /// "stiff" or "stalled" once switched, empty before.
   const std::string& switch_reason() const { return switch_reason_; }
+  /// Whether BDF is integrating now.
+  bool on_bdf() const { return static_cast<bool>(bdf_); }
+  /// Hand-overs so far, each way.
+  std::int64_t switches_to_bdf() const { return switches_to_bdf_; }
+  std::int64_t returns_to_erk() const { return returns_to_erk_; }
 
   /// What the switch rule watches.
   struct Progress {
@@ -80,6 +94,8 @@ class HybridIntegrator final : public Integrator {
 
  private:
   void switch_to_bdf(const char* reason);
+  void return_to_erk();
+  void start_erk(double t0, double initial_step);
   bool stiff_now();
 
   ArkodeOptions erk_options_;
@@ -96,6 +112,11 @@ class HybridIntegrator final : public Integrator {
   std::int64_t calls_since_stiff_check_ = 0;
   double stiff_check_time_ = 0.0;
   std::int64_t stiff_check_events_ = 0;
+  std::int64_t bdf_calls_ = 0;          // in the current window of the BDF phase
+  std::int64_t bdf_window_events_ = 0;  // event count at the window's start
+  std::int64_t switches_to_bdf_ = 0;
+  std::int64_t returns_to_erk_ = 0;
+  SolverStats finished_;  // integrator-own counters of the phases that ended
 };
 
 }  // namespace jamode

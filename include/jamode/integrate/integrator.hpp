@@ -12,6 +12,7 @@
 // IntegrationError carrying the solver's flag name, the time and message.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -45,6 +46,33 @@ struct AdvanceResult {
   AdvanceStatus status = AdvanceStatus::step;
   double t = 0.0;
 };
+
+/// Adds the wall time of its scope to `total` (each backend's own clock).
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total) : total_(total) {}
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+  ~ScopedTimer() {
+    total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+/// A fixed-step backend's next step: dt, or the remainder that lands exactly
+/// on t_limit (instead of leaving a sliver of a step after it).
+struct FixedStep {
+  double h;
+  bool last;
+};
+inline FixedStep fixed_step(double t, double t_limit, double dt) {
+  const double remaining = t_limit - t;
+  const bool last = remaining <= dt * (1.0 + 1e-9);
+  return {last ? remaining : dt, last};
+}
 
 class Integrator {
  public:
