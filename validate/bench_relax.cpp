@@ -20,7 +20,11 @@
 // target ratios.
 //
 // Usage: bench_relax [--full] [--sizes N,...] [--phi P,...] [--rule strict|paper|both]
-//                    [--only METHOD] [--csv FILE]
+//                    [--force-tol T] [--only METHOD] [--csv FILE]
+// --force-tol (default 1e-6, the strict rule's) sets where every run stops;
+// with the default, Delta r of the accurate runs sits at the floor that the
+// rule leaves (~4e-7 at N = 128); a tighter one (down to above the
+// reference's 1e-9) exposes the integration error instead.
 // Figures, not a test: the ratios are measured side by side in one run.
 #include <cmath>
 #include <cstdio>
@@ -69,10 +73,11 @@ int main(int argc, char** argv) {
   std::vector<double> phis = {0.86};
   std::vector<int> sizes = {32, 128};
   std::vector<StopRule> rules = {StopRule::strict, StopRule::paper};
+  double force_tol = MinimizerOptions{}.force_tol;  // of the strict rule, for every run
   auto usage = [] {
     std::fprintf(stderr,
                  "usage: bench_relax [--full] [--sizes N,N,...] [--phi P,P,...] "
-                 "[--rule strict|paper|both] [--only METHOD] [--csv FILE]\n");
+                 "[--rule strict|paper|both] [--force-tol T] [--only METHOD] [--csv FILE]\n");
     return 2;
   };
   auto list = [](const char* text) {
@@ -90,6 +95,10 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[k], "--full")) full = true;
     else if (!std::strcmp(argv[k], "--csv") && has_value) csv_path = argv[++k];
     else if (!std::strcmp(argv[k], "--only") && has_value) only = argv[++k];
+    else if (!std::strcmp(argv[k], "--force-tol") && has_value) {
+      force_tol = std::strtod(argv[++k], nullptr);
+      if (!(force_tol > 1e-9 && force_tol < 1)) return usage();
+    }
     else if (!std::strcmp(argv[k], "--phi") && has_value) {
       phis = list(argv[++k]);
       if (phis.empty()) return usage();
@@ -146,6 +155,7 @@ int main(int argc, char** argv) {
       for (StopRule rule : rules) {
         MinimizerOptions options;
         options.rule = rule;
+        options.force_tol = force_tol;
         options.max_wall_seconds = 120;
         std::vector<Run> runs;
         runs.push_back({"reference", "atol=1e-13", reference});

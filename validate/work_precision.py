@@ -9,9 +9,10 @@ over a full run. Prints, per scene and stopping rule, every run sorted by
 wall time with its endpoint error Delta r against the tight reference, and
 then the engine issue's targets:
   - the default (erk-bdf at atol 1e-12) against fixed-step velocity Verlet
-    and overdamped Euler at equal endpoint accuracy: for each fixed-step run
-    that reached the reference network, the cheapest erk-bdf run (any atol)
-    at least as accurate, and the wall-time ratio;
+    and overdamped Euler at equal endpoint accuracy: the most accurate
+    fixed-step run that reached the reference network against the cheapest
+    erk-bdf run (any atol) at least as accurate, and the wall-time ratio
+    (a lower bound: that erk-bdf run is usually far more accurate);
   - the default against FIRE;
   - the growth of the default's wall time with N (fitted exponent).
 Figures only; nothing is asserted.
@@ -85,6 +86,14 @@ def main(paths):
             fixed = [r for r in ok if r["method"] == method]
             if not fixed:
                 continue
+            reached = [r for r in fixed if r["same_network"] == "1"]
+            if not reached:
+                best = min(fixed, key=lambda r: fnum(r, "delta_r"))
+                print(f"  - {method}: no run reached the reference network (closest "
+                      f"{best['setting']}, Delta r {fnum(best, 'delta_r'):.1e}, "
+                      f"{fnum(best, 'wall_s'):.3f} s): no equal-accuracy comparison")
+                continue
+            fixed = reached
             best = min(fixed, key=lambda r: fnum(r, "delta_r"))
             match = [f for f in family if fnum(f, "delta_r") <= fnum(best, "delta_r")]
             if not match:
