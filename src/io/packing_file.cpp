@@ -840,6 +840,11 @@ h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDON
   h5::File file(access ? H5Fopen(path.c_str(), flags, access.get()) : H5I_INVALID_HID);
   if (!file) {
     const std::string reason = h5::error_stack_text();
+    // HDF5 1.10 locks a file while a writer has it open: a run in progress.
+    if (reason.find("unable to lock file") != std::string::npos)
+      throw InputError(path + ": is open for writing by another process (a run in progress?); "
+                              "it can be read when that run ends, or now with the environment "
+                              "variable HDF5_USE_FILE_LOCKING=FALSE (HDF5: " + reason + ")");
     throw InputError(path + ": cannot be opened as HDF5 (truncated or damaged?)" +
                      (reason.empty() ? "" : " (HDF5: " + reason + ")"));
   }

@@ -3,7 +3,10 @@
 // partial output file.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -129,6 +132,28 @@ TEST_CASE("an unwritable output path exits 2 and names the path", "[cli]") {
                   std::string(JAMODE_TEST_TMP)});
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Contains("is a directory"));
+}
+
+TEST_CASE("a file locked by a running writer is reported as such - exit 2", "[cli]") {
+  // HDF5 1.10 locks a file while a writer has it open (a protocol run in
+  // progress); a reader then fails to open it. The message must say so
+  // rather than call the file damaged. The lock is taken here with flock(),
+  // as HDF5's own writer takes it.
+  const std::string h5 = test::temp_path("cli_locked.h5");
+  std::filesystem::remove(h5);
+  REQUIRE(jamode_cli({"generate", "--N", "8", "--phi", "0.5", "--seed", "1", "--placement", "rsa",
+                      "--out", h5})
+              .code == 0);
+  const int fd = ::open(h5.c_str(), O_RDWR);
+  REQUIRE(fd >= 0);
+  REQUIRE(::flock(fd, LOCK_EX | LOCK_NB) == 0);
+  const Run locked = jamode_cli({"info", h5});
+  CHECK(locked.code == 2);
+  CHECK_THAT(locked.err, Contains("open for writing by another process"));
+  CHECK_THAT(locked.err, Contains("HDF5_USE_FILE_LOCKING"));
+  ::flock(fd, LOCK_UN);
+  ::close(fd);
+  CHECK(jamode_cli({"info", h5}).code == 0);  // readable once released
 }
 
 TEST_CASE("missing - empty - truncated and foreign input files exit 2", "[cli]") {
