@@ -46,6 +46,9 @@ add_library(jamode_lib STATIC
   src/protocols/ensemble.cpp
   src/analysis/measurements.cpp
   src/analysis/compare.cpp
+  src/analysis/statistics.cpp
+  src/analysis/hit_and_run.cpp
+  src/analysis/nullspace.cpp
   src/io/atomic_file.cpp
   src/io/hdf5_handle.cpp
   src/io/packing_file.cpp
@@ -56,6 +59,10 @@ add_library(jamode_lib STATIC
   src/cli/cmd_draw.cpp
   src/cli/cmd_relax.cpp
   src/cli/cmd_protocol.cpp
+  src/cli/cmd_analyze.cpp
+  src/cli/cmd_compare.cpp
+  src/cli/table.cpp
+  src/cli/cmd_nullspace.cpp
   src/cli/format.cpp
 )
 target_include_directories(jamode_lib PUBLIC

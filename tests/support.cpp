@@ -2,10 +2,21 @@
 
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
+#include "jamode/cli/cli.hpp"
 #include "jamode/core/random.hpp"
 
 namespace jamode::test {
+
+CliRun jamode_cli(std::vector<std::string> args) {
+  args.insert(args.begin(), "jamode");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int code = run_cli(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {code, out.str(), err.str()};
+}
 
 std::string temp_path(const std::string& name) {
   const std::string path = std::string(JAMODE_TEST_TMP) + "/" + name;

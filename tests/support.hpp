@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "jamode/packing/generate.hpp"
 
@@ -17,5 +18,13 @@ std::string temp_path(const std::string& name);
 /// that every force term is exercised.
 Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu = 0.5,
                        double gamma = 0.0);
+
+/// What `jamode ARGS...` returned and printed, run in-process.
+struct CliRun {
+  int code;
+  std::string out;
+  std::string err;
+};
+CliRun jamode_cli(std::vector<std::string> args);
 
 }  // namespace jamode::test

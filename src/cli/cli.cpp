@@ -41,6 +41,9 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   cli::add_info_command(app, context);
   cli::add_draw_command(app, context);
   cli::add_relax_command(app, context);
+  cli::add_analyze_command(app, context);
+  cli::add_compare_command(app, context);
+  cli::add_nullspace_command(app, context);
   cli::add_protocol_options(app, context);
 
   // Commands run inside parse() (CLI11 callbacks); their jamode errors pass

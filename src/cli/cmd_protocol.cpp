@@ -628,8 +628,8 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
     }
     if (protocol->count() == 0)
       throw ConfigError(
-          "give a command (generate, info, draw, relax) or --protocol compress|shear|A|B; "
-          "run 'jamode --help' for usage");
+          "give a command (generate, info, draw, relax, analyze, compare, nullspace) or "
+          "--protocol compress|shear|A|B; run 'jamode --help' for usage");
     run_protocol(*a, ctx);
   });
 }

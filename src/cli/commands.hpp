@@ -23,6 +23,9 @@ void add_generate_command(CLI::App& app, Context& context);
 void add_info_command(CLI::App& app, Context& context);
 void add_draw_command(CLI::App& app, Context& context);
 void add_relax_command(CLI::App& app, Context& context);
+void add_analyze_command(CLI::App& app, Context& context);
+void add_compare_command(CLI::App& app, Context& context);
+void add_nullspace_command(CLI::App& app, Context& context);
 /// The main job: --protocol and its options on the top-level app.
 void add_protocol_options(CLI::App& app, Context& context);
 /// erk-bdf's switch-rule options (--switch-window ... --return-window) in group `g`.

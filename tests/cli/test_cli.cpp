@@ -28,20 +28,8 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct Run {
-  int code;
-  std::string out;
-  std::string err;
-};
-
-Run jamode_cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "jamode");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = run_cli(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
-}
+using Run = test::CliRun;
+using test::jamode_cli;
 
 bool exists(const std::string& path) { return std::filesystem::exists(path); }
 
