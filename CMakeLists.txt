@@ -37,6 +37,7 @@ add_library(jamode_lib STATIC
   src/integrate/discrete_contacts.cpp
   src/integrate/fire_integrator.cpp
   src/integrate/hybrid_integrator.cpp
+  src/integrate/event_locator.cpp
   src/minimize/minimizer.cpp
   src/integrate/backends.cpp
   src/protocols/protocol.cpp

@@ -78,6 +78,7 @@ struct ArkodeIntegrator::Handles {
   sundials::Context context;
   N_Vector y = nullptr;
   N_Vector abstol = nullptr;
+  N_Vector dense = nullptr;  // the dense output at a trial root time
   void* mem = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
@@ -94,8 +95,9 @@ struct ArkodeIntegrator::Handles {
     clear_linear_solver();
     if (y) N_VDestroy(y);
     if (abstol) N_VDestroy(abstol);
+    if (dense) N_VDestroy(dense);
     mem = nullptr;
-    y = abstol = nullptr;
+    y = abstol = dense = nullptr;
   }
 };
 
@@ -185,6 +187,13 @@ void ArkodeIntegrator::set_tolerances() {
 
 void ArkodeIntegrator::set_roots() {
   rootsfound_.assign(system_->n_roots(), 0);
+  if (!options_.sundials_roots) {
+    if (h_->dense) N_VDestroy(h_->dense);
+    h_->dense = N_VClone(h_->y);
+    if (!h_->dense) throw IntegrationError(name() + ": cannot allocate the dense-output vector");
+    locator_.arm(*system_, t_, N_VGetArrayPointer(h_->y));
+    return;
+  }
   check(ARKStepRootInit(h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
         "ARKStepRootInit");
   std::vector<int> dir = system_->root_directions();
@@ -286,6 +295,22 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
   const int flag = ARKStepEvolve(h_->mem, t_limit, h_->y, &tret, ARK_ONE_STEP);
   if (flag < 0) fail(flag, "ARKStepEvolve");
   t_ = tret;
+  if (!options_.sundials_roots) {
+    const auto dense = [this](double t, double* out) {
+      check(ARKStepGetDky(h_->mem, t, 0, h_->dense), "ARKStepGetDky");
+      const double* d = N_VGetArrayPointer(h_->dense);
+      std::copy(d, d + system_->size(), out);
+    };
+    double t_root = t_;
+    if (locator_.locate(*system_, t_, N_VGetArrayPointer(h_->y), dense, t_root, y_root_,
+                        rootsfound_)) {
+      t_ = t_root;
+      const EventOutcome outcome =
+          system_->handle_events(t_, y_root_.data(), rootsfound_.data());
+      restart(outcome.size_changed);
+      return {AdvanceStatus::event, t_};
+    }
+  }
   if (flag == ARK_ROOT_RETURN) {
     check(ARKStepGetRootInfo(h_->mem, rootsfound_.data()), "ARKStepGetRootInfo");
     const EventOutcome outcome =

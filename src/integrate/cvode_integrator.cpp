@@ -6,6 +6,7 @@
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -29,6 +30,7 @@ struct CvodeIntegrator::Handles {
   sundials::Context context;
   N_Vector y = nullptr;
   N_Vector abstol = nullptr;
+  N_Vector dense = nullptr;  // the dense output at a trial root time
   void* mem = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
@@ -45,8 +47,9 @@ struct CvodeIntegrator::Handles {
     clear_linear_solver();
     if (y) N_VDestroy(y);
     if (abstol) N_VDestroy(abstol);
+    if (dense) N_VDestroy(dense);
     mem = nullptr;
-    y = abstol = nullptr;
+    y = abstol = dense = nullptr;
   }
 };
 
@@ -141,6 +144,13 @@ void CvodeIntegrator::harvest_counters() {
 
 void CvodeIntegrator::set_roots() {
   rootsfound_.assign(system_->n_roots(), 0);
+  if (!options_.sundials_roots) {
+    if (h_->dense) N_VDestroy(h_->dense);
+    h_->dense = N_VClone(h_->y);
+    if (!h_->dense) throw IntegrationError(name() + ": cannot allocate the dense-output vector");
+    locator_.arm(*system_, t_, N_VGetArrayPointer(h_->y));
+    return;
+  }
   check(CVodeRootInit(h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
         "CVodeRootInit");
   std::vector<int> dir = system_->root_directions();
@@ -227,24 +237,43 @@ AdvanceResult CvodeIntegrator::advance(double t_limit) {
   const int flag = CVode(h_->mem, t_limit, h_->y, &tret, CV_ONE_STEP);
   if (flag < 0) fail(flag, "CVode");
   t_ = tret;
+  if (!options_.sundials_roots) {
+    const auto dense = [this](double t, double* out) {
+      check(CVodeGetDky(h_->mem, t, 0, h_->dense), "CVodeGetDky");
+      const double* d = N_VGetArrayPointer(h_->dense);
+      std::copy(d, d + system_->size(), out);
+    };
+    double t_root = t_;
+    if (locator_.locate(*system_, t_, N_VGetArrayPointer(h_->y), dense, t_root, y_root_,
+                        rootsfound_)) {
+      t_ = t_root;
+      const EventOutcome outcome =
+          system_->handle_events(t_, y_root_.data(), rootsfound_.data());
+      return restart_after_event(outcome);
+    }
+  }
   if (flag == CV_ROOT_RETURN) {
     check(CVodeGetRootInfo(h_->mem, rootsfound_.data()), "CVodeGetRootInfo");
     const EventOutcome outcome =
         system_->handle_events(t_, N_VGetArrayPointer(h_->y), rootsfound_.data());
-    if (outcome.size_changed) {
-      sunrealtype h = 0;
-      CVodeGetCurrentStep(h_->mem, &h);
-      create();
-      if (h > 0) check(CVodeSetInitStep(h_->mem, h), "CVodeSetInitStep");
-      ++accumulated_.resizes;
-    } else {
-      reinitialize();
-      ++accumulated_.restarts;
-    }
-    return {AdvanceStatus::event, t_};
+    return restart_after_event(outcome);
   }
   system_->unpack_state(N_VGetArrayPointer(h_->y));
   return {flag == CV_TSTOP_RETURN ? AdvanceStatus::limit : AdvanceStatus::step, t_};
+}
+
+AdvanceResult CvodeIntegrator::restart_after_event(const EventOutcome& outcome) {
+  if (outcome.size_changed) {
+    sunrealtype h = 0;
+    CVodeGetCurrentStep(h_->mem, &h);
+    create();
+    if (h > 0) check(CVodeSetInitStep(h_->mem, h), "CVodeSetInitStep");
+    ++accumulated_.resizes;
+  } else {
+    reinitialize();
+    ++accumulated_.restarts;
+  }
+  return {AdvanceStatus::event, t_};
 }
 
 double CvodeIntegrator::current_step() const {

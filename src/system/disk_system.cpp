@@ -309,6 +309,64 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
     if (g[r] == 0.0) g[r] = -root_direction_[r] * 1e-100;
 }
 
+double DiskSystem::root_value(std::size_t r, double t, const double* y) const {
+  double g;
+  if (r < root_breakage_) {
+    const auto& p = candidates_[r];
+    g = is_held(p.i, p.j)
+            ? 1.0
+            : packing_.mean_diameter(p.i, p.j) -
+                  norm(packing_.box.separation(position(y, p.i), position(y, p.j)));
+  } else if (r < root_neighbour_) {
+    const bool breakage = r < root_coulomb_;
+    const std::size_t c = r - (breakage ? root_breakage_ : root_coulomb_);
+    const Contact& k = contacts()[c];
+    if (is_held(k.i, k.j)) return 1.0;
+    const PairGeometry geo =
+        pair_geometry(packing_.box.separation(position(y, k.i), position(y, k.j)),
+                      0.5 * (packing_.diameters[k.i] + packing_.diameters[k.j]));
+    if (breakage) {
+      g = geo.sigma_ij - geo.r;
+    } else if (!k.sliding) {
+      g = coulomb_margin(law_, pair_force(law_, geo, y[xi_index(c)]).fn, y[xi_index(c)]);
+    } else {
+      compute_forces(y);
+      disk_velocities(t, y);
+      g = outward_slip_rate(law_, geometry_[c], slip_sign_[c], vel_[k.i], vel_[k.j], omega_[k.i],
+                            omega_[k.j]);
+    }
+  } else if (r < root_timer_) {
+    const std::size_t i = r - root_neighbour_;
+    g = 0.25 * options_.skin * options_.skin -
+        norm2(packing_.box.separation(position(y, i), build_positions_[i]));
+  } else {
+    g = next_release_ < 1e299 ? next_release_ - t : 1.0;
+  }
+  return g == 0.0 ? -root_direction_[r] * 1e-100 : g;  // as roots()
+}
+
+bool DiskSystem::root_inputs(std::size_t r, std::vector<std::size_t>& inputs) const {
+  auto disk = [&](std::size_t i) {
+    inputs.push_back(position_index(i));
+    inputs.push_back(position_index(i) + 1);
+  };
+  if (r < root_breakage_) {
+    disk(candidates_[r].i);
+    disk(candidates_[r].j);
+  } else if (r < root_neighbour_) {
+    const bool breakage = r < root_coulomb_;
+    const std::size_t c = r - (breakage ? root_breakage_ : root_coulomb_);
+    const Contact& k = contacts()[c];
+    if (!breakage && k.sliding) return false;
+    disk(k.i);
+    disk(k.j);
+    if (!breakage) inputs.push_back(xi_index(c));
+  } else if (r < root_timer_) {
+    disk(r - root_neighbour_);
+  }
+  return true;
+}
+
 bool DiskSystem::note_event(double t, std::int32_t i, std::int32_t j) {
   PairHistory& h = history_[static_cast<std::int64_t>(i) * n_disks_ + j];
   if (t - h.window_start > options_.chatter.window) {

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "jamode/integrate/event_locator.hpp"
 #include "jamode/integrate/integrator.hpp"
 
 namespace jamode {
@@ -42,6 +43,9 @@ struct ArkodeOptions {
   double atol = 1e-12;
   double initial_step = 1e-2;  ///< avoids h0 collapse at zero components (xi = 0)
   double max_step = 0.0;       ///< 0: no limit
+  /// Locate events with SUNDIALS' root finder instead of jamode's
+  /// EventLocator (the same roots to 100 eps t; kept for cross-checks).
+  bool sundials_roots = false;
   void validate() const;
 };
 
@@ -79,6 +83,8 @@ class ArkodeIntegrator final : public Integrator {
   double t_stop_ = 0.0;
   bool stop_set_ = false;
   std::vector<int> rootsfound_;
+  EventLocator locator_;
+  std::vector<double> y_root_;
   std::exception_ptr pending_;
   std::string last_message_;
   SolverStats accumulated_;

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "jamode/integrate/event_locator.hpp"
 #include "jamode/integrate/integrator.hpp"
 
 namespace jamode {
@@ -40,6 +41,8 @@ struct CvodeOptions {
   double initial_step = 1e-2;
   double max_step = 0.0;  ///< 0: no limit
   KluOrdering ordering = KluOrdering::amd;
+  /// Locate events with CVODE's root finder instead of jamode's EventLocator.
+  bool sundials_roots = false;
   void validate() const;
 };
 
@@ -63,6 +66,7 @@ class CvodeIntegrator final : public Integrator {
   void attach_linear_solver(bool pattern_changed);
   void set_roots();
   void harvest_counters();
+  AdvanceResult restart_after_event(const EventOutcome& outcome);
   void check(int flag, const char* call);
   [[noreturn]] void fail(int flag, const char* call);
 
@@ -72,6 +76,8 @@ class CvodeIntegrator final : public Integrator {
   std::unique_ptr<Handles> h_;
   double t_ = 0.0;
   std::vector<int> rootsfound_;
+  EventLocator locator_;
+  std::vector<double> y_root_;
   std::exception_ptr pending_;
   std::string last_message_;
   SolverStats accumulated_;  // counters of solver instances already re-initialised

@@ -127,6 +127,15 @@ class DiskSystem {
   std::size_t n_roots() const { return root_direction_.size(); }
   const std::vector<int>& root_directions() const { return root_direction_; }
   void roots(double t, const double* y, double* g) const;
+  /// Root function r alone, equal to roots()'s entry r at (t, y). A *local*
+  /// root (creation, breakage, the Coulomb margin of a sticking contact, a
+  /// neighbour-list displacement, the hold timer) reads only the entries of y
+  /// that root_inputs() lists; the others (a sliding contact's outward slip
+  /// rate, which needs the forces on both disks) read all of y.
+  double root_value(std::size_t r, double t, const double* y) const;
+  /// The entries of y that local root r reads (appended to `inputs`); false
+  /// if r is not local.
+  bool root_inputs(std::size_t r, std::vector<std::size_t>& inputs) const;
   /// Applies every root flagged in `found` (SUNDIALS' rootsfound, one entry
   /// per root function) at time t and state y, then rebuilds the layout.
   EventOutcome handle_events(double t, const double* y, const int* found);

@@ -1,0 +1,65 @@
+// Event location over one accepted step, for the SUNDIALS backends.
+//
+// SUNDIALS' own root finding evaluates every root function, on the solver's
+// dense output of the whole state, at each of the 15-20 iterations it needs
+// to pin a root down to 100 eps t; on a 16-disk relaxation that was half of
+// the wall time (docs/ENGINE.md, "Event location"). A root function of this
+// system mostly reads four to five numbers: the positions of one pair, and
+// its stretch. So after each step the locator:
+//   1. evaluates every root function once, at the end of the step, and finds
+//      those that crossed zero in their direction since the step began;
+//   2. locates each crossed *local* root on a cubic Hermite interpolant of
+//      just the entries it reads (from y and dy/dt at both ends of the step;
+//      two right-hand sides per step with an event, none otherwise);
+//   3. refines the earliest of them on the solver's dense output of the full
+//      state (a few evaluations in a narrow bracket), to SUNDIALS' tolerance
+//      100 eps (|t| + |h|), ending on the far side of the root as SUNDIALS
+//      does, so the event sees the crossed sign;
+//   4. checks the non-local roots (a sliding contact's slip-to-stick rate,
+//      which needs every force) at that time and, if one has crossed
+//      already, locates it on the dense output instead;
+//   5. evaluates every root function at the root and flags all that have
+//      crossed by then: simultaneous events are applied together.
+// Like SUNDIALS, it cannot see a root function that crosses twice within
+// one step.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "jamode/system/disk_system.hpp"
+
+namespace jamode {
+
+class EventLocator {
+ public:
+  /// The solver's dense output over its last step: y (k = 0) at t into out.
+  using DenseOutput = std::function<void(double t, double* out)>;
+
+  /// Starts a mode at (t, y): the root values every crossing is judged from.
+  void arm(const DiskSystem& system, double t, const double* y);
+
+  /// After a step that ended at (t_new, y_new): true if a root function
+  /// crossed zero in its direction during the step; then t_root, y_root (the
+  /// state there) and found (one flag per root function, as SUNDIALS'
+  /// rootsfound) describe the event. Otherwise the step end becomes the
+  /// start of the next check.
+  bool locate(const DiskSystem& system, double t_new, const double* y_new,
+              const DenseOutput& dense, double& t_root, std::vector<double>& y_root,
+              std::vector<int>& found);
+
+  /// Dense-output evaluations so far (each one pass over y).
+  std::int64_t dense_evaluations() const { return dense_evals_; }
+
+ private:
+  bool crossed(std::size_t r, double g) const;
+
+  std::vector<int> direction_;
+  double t_old_ = 0.0;
+  std::vector<double> y_old_, g_old_, g_new_, f_old_, f_new_, scratch_;
+  std::vector<std::size_t> crossed_, inputs_;
+  std::int64_t dense_evals_ = 0;
+};
+
+}  // namespace jamode
