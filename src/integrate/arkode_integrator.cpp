@@ -1,6 +1,7 @@
 #include "jamode/integrate/arkode_integrator.hpp"
 
 #include <arkode/arkode_arkstep.h>
+#include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.hpp>
 #include <sunlinsol/sunlinsol_klu.h>
@@ -15,6 +16,22 @@
 #include "jamode/system/jacobian.hpp"
 
 namespace jamode {
+
+// ERKStep integrates an explicit table with less work per step than ARKStep
+// (one RHS fewer for a first-same-as-last table, fewer vector operations),
+// but 6.4.1's ERKStep treats every table with c_s = 1 as first-same-as-last
+// (SUNDIALS.md 1.1): it is used only for the tables it integrates correctly,
+// and ARKStep with fi = NULL for the others. STEP(Name, ...) calls
+// ERKStepName or ARKStepName on the current memory.
+#define STEP(name, ...) (h_->erk ? ERKStep##name(__VA_ARGS__) : ARKStep##name(__VA_ARGS__))
+
+namespace {
+bool erkstep_integrates(const std::string& table) {
+  return table == "ARKODE_DORMAND_PRINCE_7_4_5" || table == "ARKODE_BOGACKI_SHAMPINE_4_2_3" ||
+         table == "ARKODE_ZONNEVELD_5_3_4" || table == "ARKODE_CASH_KARP_6_4_5" ||
+         table == "ARKODE_FEHLBERG_6_4_5";
+}
+}  // namespace
 
 SolverStats& SolverStats::operator+=(const SolverStats& o) {
   steps += o.steps;
@@ -80,6 +97,7 @@ struct ArkodeIntegrator::Handles {
   N_Vector abstol = nullptr;
   N_Vector dense = nullptr;  // the dense output at a trial root time
   void* mem = nullptr;
+  bool erk = false;  // mem is an ERKStep (else ARKStep) memory
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   std::unique_ptr<Jacobian> jacobian;
@@ -91,7 +109,7 @@ struct ArkodeIntegrator::Handles {
     A = nullptr;
   }
   void clear() {
-    if (mem) ARKStepFree(&mem);
+    if (mem) erk ? ERKStepFree(&mem) : ARKStepFree(&mem);
     clear_linear_solver();
     if (y) N_VDestroy(y);
     if (abstol) N_VDestroy(abstol);
@@ -158,7 +176,8 @@ ArkodeIntegrator::~ArkodeIntegrator() = default;
     std::rethrow_exception(e);
   }
   std::ostringstream msg;
-  msg << name() << ": " << call << " failed with " << ARKStepGetReturnFlagName(flag) << " at t = "
+  msg << name() << ": " << call << " failed with " << (h_->erk ? ERKStepGetReturnFlagName(flag) : ARKStepGetReturnFlagName(flag))
+      << " at t = "
       << t_;
   if (!last_message_.empty()) msg << " (" << last_message_ << ")";
   throw IntegrationError(msg.str());
@@ -182,7 +201,7 @@ void ArkodeIntegrator::set_tolerances() {
       a[i * dof + k] = angular ? 2.0 * options_.atol : options_.atol;
     }
   for (std::size_t k = system_->n_disks() * dof; k < n; ++k) a[k] = options_.atol;
-  check(ARKStepSVtolerances(h_->mem, options_.rtol, h_->abstol), "ARKStepSVtolerances");
+  check(STEP(SVtolerances, h_->mem, options_.rtol, h_->abstol), "ARKStepSVtolerances");
 }
 
 void ArkodeIntegrator::set_roots() {
@@ -194,11 +213,11 @@ void ArkodeIntegrator::set_roots() {
     locator_.arm(*system_, t_, N_VGetArrayPointer(h_->y));
     return;
   }
-  check(ARKStepRootInit(h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
+  check(STEP(RootInit, h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
         "ARKStepRootInit");
   std::vector<int> dir = system_->root_directions();
-  check(ARKStepSetRootDirection(h_->mem, dir.data()), "ARKStepSetRootDirection");
-  check(ARKStepSetNoInactiveRootWarn(h_->mem), "ARKStepSetNoInactiveRootWarn");
+  check(STEP(SetRootDirection, h_->mem, dir.data()), "ARKStepSetRootDirection");
+  check(STEP(SetNoInactiveRootWarn, h_->mem), "ARKStepSetNoInactiveRootWarn");
 }
 
 void ArkodeIntegrator::create(double t0) {
@@ -206,14 +225,19 @@ void ArkodeIntegrator::create(double t0) {
   const std::size_t n = system_->size();
   h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->context);
   system_->pack_state(N_VGetArrayPointer(h_->y));
-  if (options_.implicit)
+  h_->erk = !options_.implicit && erkstep_integrates(options_.table);
+  if (h_->erk)
+    h_->mem = ERKStepCreate(&Callbacks::rhs, t0, h_->y, h_->context);
+  else if (options_.implicit)
     h_->mem = ARKStepCreate(nullptr, &Callbacks::rhs, t0, h_->y, h_->context);
   else
     h_->mem = ARKStepCreate(&Callbacks::rhs, nullptr, t0, h_->y, h_->context);
   if (!h_->mem) throw IntegrationError(name() + ": ARKStepCreate failed");
-  check(ARKStepSetUserData(h_->mem, this), "ARKStepSetUserData");
-  check(ARKStepSetErrHandlerFn(h_->mem, &Callbacks::error, this), "ARKStepSetErrHandlerFn");
-  if (options_.implicit)
+  check(STEP(SetUserData, h_->mem, this), "ARKStepSetUserData");
+  check(STEP(SetErrHandlerFn, h_->mem, &Callbacks::error, this), "ARKStepSetErrHandlerFn");
+  if (h_->erk)
+    check(ERKStepSetTableName(h_->mem, options_.table.c_str()), "ERKStepSetTableName");
+  else if (options_.implicit)
     check(ARKStepSetTableName(h_->mem, options_.implicit_table.c_str(), "ARKODE_ERK_NONE"),
           "ARKStepSetTableName");
   else
@@ -222,9 +246,9 @@ void ArkodeIntegrator::create(double t0) {
   attach_linear_solver(true);
   set_tolerances();
   if (options_.initial_step > 0)
-    check(ARKStepSetInitStep(h_->mem, options_.initial_step), "ARKStepSetInitStep");
+    check(STEP(SetInitStep, h_->mem, options_.initial_step), "ARKStepSetInitStep");
   if (options_.max_step > 0)
-    check(ARKStepSetMaxStep(h_->mem, options_.max_step), "ARKStepSetMaxStep");
+    check(STEP(SetMaxStep, h_->mem, options_.max_step), "ARKStepSetMaxStep");
   set_roots();
 }
 
@@ -269,7 +293,7 @@ void ArkodeIntegrator::restart(bool size_changed) {
   if (size_changed) {
     N_Vector y = N_VNew_Serial(static_cast<sunindextype>(system_->size()), h_->context);
     system_->pack_state(N_VGetArrayPointer(y));
-    check(ARKStepResize(h_->mem, y, 1.0, t_, nullptr, nullptr), "ARKStepResize");
+    check(STEP(Resize, h_->mem, y, 1.0, t_, nullptr, nullptr), "ARKStepResize");
     N_VDestroy(h_->y);
     h_->y = y;
     set_tolerances();
@@ -278,7 +302,7 @@ void ArkodeIntegrator::restart(bool size_changed) {
     ++accumulated_.resizes;
   } else {
     system_->pack_state(N_VGetArrayPointer(h_->y));
-    check(ARKStepReset(h_->mem, t_, h_->y), "ARKStepReset");
+    check(STEP(Reset, h_->mem, t_, h_->y), "ARKStepReset");
     attach_linear_solver(false);
     ++accumulated_.restarts;
   }
@@ -290,14 +314,14 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
 
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
-  if (std::isfinite(t_limit)) check(ARKStepSetStopTime(h_->mem, t_limit), "ARKStepSetStopTime");
+  if (std::isfinite(t_limit)) check(STEP(SetStopTime, h_->mem, t_limit), "ARKStepSetStopTime");
   sunrealtype tret = t_;
-  const int flag = ARKStepEvolve(h_->mem, t_limit, h_->y, &tret, ARK_ONE_STEP);
+  const int flag = STEP(Evolve, h_->mem, t_limit, h_->y, &tret, ARK_ONE_STEP);
   if (flag < 0) fail(flag, "ARKStepEvolve");
   t_ = tret;
   if (!options_.sundials_roots) {
     const auto dense = [this](double t, double* out) {
-      check(ARKStepGetDky(h_->mem, t, 0, h_->dense), "ARKStepGetDky");
+      check(STEP(GetDky, h_->mem, t, 0, h_->dense), "ARKStepGetDky");
       const double* d = N_VGetArrayPointer(h_->dense);
       std::copy(d, d + system_->size(), out);
     };
@@ -312,7 +336,7 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
     }
   }
   if (flag == ARK_ROOT_RETURN) {
-    check(ARKStepGetRootInfo(h_->mem, rootsfound_.data()), "ARKStepGetRootInfo");
+    check(STEP(GetRootInfo, h_->mem, rootsfound_.data()), "ARKStepGetRootInfo");
     const EventOutcome outcome =
         system_->handle_events(t_, N_VGetArrayPointer(h_->y), rootsfound_.data());
     restart(outcome.size_changed);
@@ -350,7 +374,7 @@ double real_stability_boundary(const std::string& erk_table) {
 
 double ArkodeIntegrator::current_step() const {
   sunrealtype h = 0;
-  if (h_->mem) ARKStepGetCurrentStep(h_->mem, &h);
+  if (h_->mem) STEP(GetCurrentStep, h_->mem, &h);
   return h;
 }
 
@@ -358,8 +382,8 @@ SolverStats ArkodeIntegrator::stats() const {
   SolverStats s = accumulated_;
   if (h_->mem) {
     long steps = 0, attempts = 0;
-    ARKStepGetNumSteps(h_->mem, &steps);
-    ARKStepGetNumStepAttempts(h_->mem, &attempts);
+    STEP(GetNumSteps, h_->mem, &steps);
+    STEP(GetNumStepAttempts, h_->mem, &attempts);
     s.steps += steps;
     s.failed_steps += attempts - steps;
     if (options_.implicit) {
@@ -379,5 +403,7 @@ SolverStats ArkodeIntegrator::stats() const {
   s.wall_seconds = wall_;
   return s;
 }
+
+#undef STEP
 
 }  // namespace jamode

@@ -313,14 +313,22 @@ TEST_CASE("imposed tangential motion: stick, slip at the cone, re-stick on rever
     if (a.status == AdvanceStatus::event) events.push_back({a.t, system.event_counts()});
   };
   // xi is integrated from a constant (spin) or nearly constant (orbit) rate:
-  // good to the integration error, ~atol; the orbit's f_n drifts by the
-  // radial error, also ~atol, which moves the cone by mu/Kt of that.
-  const double xi_tol = 10 * tol.atol;
+  // good to the integration error, ~atol. The orbit's centre distance is a
+  // quadrature of the prescribed velocity whose global error grows along the
+  // orbit (measured: 1.0e-9 = 10 atol at t = 6.5 with ERKStep's steps), and
+  // it moves the cone, hence a sliding xi, by mu/Kt of that: the tolerance
+  // adds that term, from the radial error measured at each check.
+  double radial_error = 0.0;  // largest |r_ij - r0| seen so far
+  double xi_tol = 10 * tol.atol;
   for (double t : {0.5, 1.0, 2.0, 2.5, 4.0, 5.0, 6.5, 7.0}) {
     calls += test::run_until(*integrator, t, record);
     REQUIRE(system.contacts().size() == 1);
     const Contact& c = system.contacts()[0];
     CAPTURE(t);
+    radial_error =
+        std::max(radial_error, std::fabs(test::distance(system.packing(), 0, 1) - kSlipR0));
+    xi_tol = 10 * tol.atol + (kSlipMu / kt) * radial_error;
+    CAPTURE(radial_error);
     CHECK_THAT(c.xi, WithinAbs(xi_exact(t), xi_tol));
     const bool sliding_expected = (t > t_slip && t < kReverse) || t > t_slip2;
     CHECK(c.sliding == sliding_expected);
@@ -332,7 +340,8 @@ TEST_CASE("imposed tangential motion: stick, slip at the cone, re-stick on rever
   REQUIRE(events.size() == 3);
   // Stick -> slip: g = mu f_n - Kt |xi| falls at Kt w0; an error ~atol in xi
   // moves the root by atol / w0.
-  const double t_tol_slip = 10 * (tol.atol / w0 + root_tolerance(t_slip2, t_slip2));
+  const double t_tol_slip = 10 * (tol.atol / w0 + root_tolerance(t_slip2, t_slip2)) +
+                            (kSlipMu / kt) * radial_error / w0;
   // Slip -> stick: g = s w - (mu/Kt) df_n/dt jumps at t_rev, where only time
   // enters: root location alone.
   const double t_tol_rev = 10 * root_tolerance(kReverse, kReverse);
