@@ -136,10 +136,9 @@ TEST_CASE("a seed that jams before phi_t is recorded as such - with its phi_J",
   CHECK(std::isnan(r.gamma_J) == false);
 }
 
-// The issue asks that A and B return the same network for most packings. On
-// these scenes they do not yet (1 of 3 at the last run), so that fraction is
-// reported (WARN), not asserted, until it is understood (issue note); every
-// other check must hold.
+// The issue asks that A and B return the same network for most packings:
+// asserted as a majority of the rejammed results (measured: 2 of 2, with the
+// event locator and ERKStep; 1 of 3 before the sliding-mode fix).
 TEST_CASE("protocols A and B rejam and report the differences from their source",
           "[protocols][rejam]") {
   const JammingOptions j;
@@ -159,11 +158,13 @@ TEST_CASE("protocols A and B rejam and report the differences from their source"
     INFO("B: " << to_string(b.status) << ": " << b.reason);
     CHECK(b.protocol == "B");
     if (!b.has_comparison) {
-      // Known failure, recorded rather than hidden (issue note): seed 4
-      // stays jammed (U/N rises from 1.0e-16 to 1.7e-16) over the whole
-      // max_strain in the -sign(Sigma_hat_xy) direction. It must be reported
-      // as failed with its reason, never dropped.
-      WARN("protocol B did not rejam seed " << seed << ": " << b.reason);
+      // Seed 4 cannot be shear-unjammed this close to its jamming point:
+      // U/N rises in both directions (measured over 3e-7 of strain in steps
+      // of 1e-9: from 1.06e-16 to 1.71e-16 in the -sign(Sigma_hat_xy)
+      // direction and to 1.30e-16 in the other). Its U(gamma) has its
+      // minimum above U_tol, so no small strain unjams it. It must be
+      // reported as failed with its reason, never dropped.
+      UNSCOPED_INFO("protocol B did not unjam seed " << seed << ": " << b.reason);
       CHECK(b.status == ProtocolStatus::failed);
       CHECK_FALSE(b.reason.empty());
       // Not by a creeping minimization: before DiskSystem::settle_sliding_modes
@@ -198,7 +199,7 @@ TEST_CASE("protocols A and B rejam and report the differences from their source"
   }
   INFO(same << " of " << compared << " rejammed to the same network");
   REQUIRE(compared >= 2);
-  WARN(same << " of " << compared << " A/B results have the source's contact network");
+  CHECK(2 * same > compared);
 }
 
 TEST_CASE("protocol helpers - zeroed stretches - the overlap-removal factor", "[protocols]") {
