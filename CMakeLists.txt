@@ -4,6 +4,15 @@ project(jamode VERSION 0.1.0 LANGUAGES C CXX)
 option(JAMODE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(JAMODE_BUILD_VALIDATE "Build the validation and benchmark programs" ON)
 option(JAMODE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+option(JAMODE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(JAMODE_SANITIZE)
+  # Every target, so that the tests, the CLI and the library agree; UBSan
+  # findings abort, so a test that triggers one fails.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

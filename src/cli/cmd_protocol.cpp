@@ -128,7 +128,7 @@ void validate(ProtocolArgs& a) {
   a.backend.set_tolerances(a.atol, a.rtol);
   a.backend.set_sundials_roots(a.backend.sundials_roots);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
-  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window", [&] { a.backend.validate(); });
+  named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window/--return-events", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
   a.jamming.certify = !a.no_certify;
@@ -166,6 +166,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["stiff_window"] = std::to_string(a.backend.hybrid.stiff_window);
   p["stiff_fraction"] = exact(a.backend.hybrid.stiff_fraction);
   p["return_window"] = std::to_string(a.backend.hybrid.return_window);
+  p["return_events"] = std::to_string(a.backend.hybrid.return_events);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
   p["euler_dt"] = exact(a.backend.euler.dt);
   p["mass"] = exact(a.model.mass);
@@ -503,8 +504,13 @@ void add_switch_options(CLI::App& app, HybridOptions& hybrid, const std::string&
       ->capture_default_str()
       ->group(g);
   app.add_option("--return-window", hybrid.return_window,
-                 "erk-bdf: hand back to ERK when a BDF phase meets more than 2 events within this "
-                 "many of its steps (0: never; measured no gain at N <= 128 so far)")
+                 "erk-bdf: hand back to ERK when a BDF phase meets more than --return-events "
+                 "events within this many of its steps (0: never; measured no gain at N <= 128 "
+                 "so far)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--return-events", hybrid.return_events,
+                 "erk-bdf: the event count of --return-window")
       ->capture_default_str()
       ->group(g);
 }

@@ -338,6 +338,8 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "compress", "--stop", "soon"}, "--stop"},
       {{"--protocol", "compress", "--integrator", "rk4"}, "--integrator"},
       {{"--protocol", "compress", "--atol", "-1"}, "atol"},
+      {{"--protocol", "compress", "--return-events", "-1"}, "--return-events"},
+      {{"--protocol", "compress", "--stiff-fraction", "0"}, "--stiff-fraction"},
       {{"--protocol", "A"}, "--input"},
       {{"--protocol", "B", "--input", "/nonexistent/file.h5"}, "file.h5"},
       {{"--protocol", "compress", "--input", "x.h5"}, "--input"},
