@@ -21,7 +21,9 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
+#include <chrono>
 #include <filesystem>
+#include <thread>
 #include <iterator>
 #include <limits>
 #include <set>
@@ -838,6 +840,16 @@ h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDON
   }
   const h5::PropertyList access = h5::file_access_properties();
   h5::File file(access ? H5Fopen(path.c_str(), flags, access.get()) : H5I_INVALID_HID);
+  // A writer killed by SIGKILL can leave its lock for a moment after its
+  // parent has reaped it (Linux may release the last reference to a dying
+  // process's file from a work queue): measured, a read right after
+  // `timeout -s KILL` returned failed on the lock in 2 of 2 runs. So a lock
+  // conflict is retried for up to a second before it is reported.
+  for (int attempt = 0; !file && attempt < 40; ++attempt) {
+    if (h5::error_stack_text().find("unable to lock file") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    file = h5::File(H5Fopen(path.c_str(), flags, access.get()));
+  }
   if (!file) {
     const std::string reason = h5::error_stack_text();
     // HDF5 1.10 locks a file while a writer has it open: a run in progress.

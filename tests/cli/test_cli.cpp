@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <map>
 
 #include "jamode/analysis/measurements.hpp"
+#include "jamode/core/random.hpp"
 #include "jamode/io/packing_file.hpp"
 
 #include "support.hpp"
@@ -358,4 +360,44 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
   const Run r = jamode_cli({"--protocol", "B", "--input", junk, "--out", out});
   CHECK(r.code == 2);
   CHECK_FALSE(exists(out));
+}
+
+TEST_CASE("SIGKILL at 20 random moments loses at most the packings in progress - resume completes the ensemble bit for bit",
+          "[cli][protocol][kill]") {
+  const std::vector<std::string> run = {"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                                        "--count", "8", "--seed", "2", "--quiet"};
+  const std::string reference = test::temp_path("cli_kill_reference.h5");
+  REQUIRE(jamode_cli(plus(run, {"--out", reference})).code == 0);
+
+  const std::string out = test::temp_path("cli_kill.h5");
+  std::string command = std::string(JAMODE_BINARY);
+  for (const auto& a : run) command += " " + a;
+  command += " --out " + out + " > /dev/null 2>&1";
+  // Kill delays from a fixed generator, so the test is the same every time:
+  // from 0.05 s (often before the file exists) to 1.5 s (a packing takes
+  // about 1 s here, so most kills land mid-packing and the ensemble is not
+  // finished by the 20th). Every kill restarts the same command, which resumes.
+  Random rng(20261215);
+  std::size_t kept = 0;
+  int interrupted = 0;
+  for (int kill = 0; kill < 20; ++kill) {
+    const double delay = 0.05 + 1.45 * rng.uniform();
+    const int status =
+        std::system(("timeout -s KILL " + std::to_string(delay) + " " + command).c_str());
+    INFO("kill " << kill << " after " << delay << " s, status " << status);
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 137) ++interrupted;
+    if (!exists(out)) continue;
+    // The file always opens, holds only whole packings, and never loses one.
+    std::vector<PackingRecord> records;
+    REQUIRE_NOTHROW(records = read_packings(out));
+    CHECK(records.size() >= kept);
+    kept = records.size();
+  }
+  UNSCOPED_INFO(interrupted << " of 20 runs killed mid-run, " << kept
+                            << " of 8 packings done before the last run");
+  CHECK(interrupted >= 12);
+  const Run r = jamode_cli(plus(run, {"--out", out}));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  check_same_results(out, reference);
 }
