@@ -18,7 +18,9 @@ struct DrawArgs {
   std::string packing;
   double scale = 20.0;
   bool no_images = false;
-  bool mobility = false;
+  std::string colour = "stick-slip";
+  bool mobility = false;  ///< shorthand for --colour mobility
+  double log_min = 1e-4;
   bool overwrite = false;
 };
 
@@ -39,7 +41,19 @@ void run_draw(const DrawArgs& a, std::ostream& out) {
   DrawOptions options;
   options.pixels_per_unit = a.scale;
   options.show_images = !a.no_images;
-  options.colour_by_mobility = a.mobility;
+  const std::string colour = a.mobility ? "mobility" : a.colour;
+  if (colour == "stick-slip")
+    options.contact_colour = ContactColour::stick_slip;
+  else if (colour == "mobility")
+    options.contact_colour = ContactColour::mobility;
+  else if (colour == "log-mobility")
+    options.contact_colour = ContactColour::log_mobility;
+  else
+    throw ConfigError("--colour must be stick-slip, mobility or log-mobility (got '" + colour +
+                      "')");
+  if (!(a.log_min > 0.0 && a.log_min < 1.0))
+    throw ConfigError("--log-min must lie in (0, 1) (got " + std::to_string(a.log_min) + ")");
+  options.log_mobility_min = a.log_min;
   options.title = a.file + " / " + chosen->id + " (" + chosen->protocol + ", " + chosen->status +
                   ")";
   write_file_atomically(a.out, [&](std::ostream& s) { write_svg(s, chosen->packing, options); });
@@ -59,8 +73,15 @@ void add_draw_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--packing", a->packing, "id of the packing to draw (default: first)");
   cmd->add_option("--scale", a->scale, "pixels per small diameter")->capture_default_str();
   cmd->add_flag("--no-images", a->no_images, "do not draw periodic images");
-  cmd->add_flag("--mobility", a->mobility,
-                "colour contacts by mobility Kt|xi|/(mu f_n) instead of stick/slip");
+  auto* colour = cmd->add_option("--colour", a->colour,
+                                 "colour of the contact lines: stick-slip (sliding in blue), "
+                                 "mobility Kt|xi|/(mu f_n) on a linear bar, or log-mobility on a "
+                                 "log bar from --log-min (both ring the sliding contacts)")
+                      ->capture_default_str();
+  cmd->add_flag("--mobility", a->mobility, "the same as --colour mobility")->excludes(colour);
+  cmd->add_option("--log-min", a->log_min,
+                  "log-mobility: bottom of the colour bar (lower mobilities get its colour)")
+      ->capture_default_str();
   cmd->add_flag("--overwrite", a->overwrite, "replace the output file if it exists");
   cmd->callback([a, &ctx] { run_draw(*a, ctx.out); });
 }

@@ -140,6 +140,17 @@ const char* const kOpenColour = "#666666";
 const char* const kImageBoxColour = "#55657a";
 const char* const kFont = "DejaVu Sans, Helvetica, Arial, sans-serif";
 
+/// "10⁻⁴" for an exact power of ten, else the number itself.
+std::string power_of_ten_label(double v) {
+  const double e = std::round(std::log10(v));
+  if (std::fabs(v - std::pow(10.0, e)) > 1e-9 * v) return sig(v);
+  static const char* const digits[] = {"⁰", "¹", "²", "³", "⁴", "⁵", "⁶", "⁷", "⁸", "⁹"};
+  std::string out = "10";
+  if (e < 0) out += "⁻";
+  for (const char c : std::to_string(static_cast<int>(std::fabs(e)))) out += digits[c - '0'];
+  return out;
+}
+
 /// Mobility colour map: the lower 80% of matplotlib's "plasma" (dark blue ->
 /// magenta -> orange), perceptually ordered and, unlike its pale yellow end,
 /// still visible on light disks. Samples at t = 0, 0.1, ..., 0.8 of plasma.
@@ -192,7 +203,7 @@ void write_line(std::ostringstream& s, const char* cls, Vec2 a, Vec2 b, double w
 
 // ------------------------------------------------------------------- caption
 
-enum class Swatch { none, disk, rattler, image, force, sliding, open, colour_bar };
+enum class Swatch { none, disk, rattler, image, force, sliding, sliding_mark, open, colour_bar };
 
 struct CaptionItem {
   Swatch swatch = Swatch::none;
@@ -260,6 +271,7 @@ class SvgScene {
     }
     write_disks(false);
     write_contacts(false);
+    write_sliding_marks();
     s_ << "<rect class=\"box\" x=\"0\" y=\"" << num(-L_) << "\" width=\"" << num(L_)
        << "\" height=\"" << num(L_) << "\" fill=\"none\" stroke=\"#000000\" stroke-width=\""
        << num(0.05) << "\"/>\n";
@@ -288,7 +300,7 @@ class SvgScene {
     s_ << "<marker id=\"jamode-arrow\" viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" "
           "markerWidth=\"5\" markerHeight=\"5\" orient=\"auto\"><path d=\"M0,0L10,5L0,10z\" "
           "fill=\"#000000\"/></marker>\n";
-    if (o_.colour_by_mobility) {
+    if (by_mobility()) {
       s_ << "<linearGradient id=\"jamode-mobility\" x1=\"0\" y1=\"0\" x2=\"1\" y2=\"0\">";
       for (int k = 0; k <= 8; ++k)
         s_ << "<stop offset=\"" << num(k / 8.0) << "\" stop-color=\""
@@ -353,7 +365,7 @@ class SvgScene {
       s_ << "<g class=\"" << (images ? "contact-images" : "contacts") << "\"";
       if (kind == open)
         s_ << " stroke=\"" << kOpenColour << "\" stroke-dasharray=\"0.1 0.08\"";
-      else if (!o_.colour_by_mobility)
+      else if (!by_mobility())
         s_ << " stroke=\"" << (kind == sliding ? kSlidingColour : kForceColour) << "\"";
       s_ << " stroke-linecap=\"round\">\n";
       for (std::size_t c = 0; c < p_.contacts.size(); ++c) {
@@ -361,8 +373,8 @@ class SvgScene {
         const double fn = forces_.contacts[c].force.fn;
         const int this_kind = !(fn > 0.0) ? open : (k.sliding ? sliding : sticking);
         if (this_kind != kind) continue;
-        const std::string stroke = (kind != open && o_.colour_by_mobility)
-                                       ? hex(mobility_colour(meas_.mobility[c]))
+        const std::string stroke = (kind != open && by_mobility())
+                                       ? hex(mobility_colour(bar_position(meas_.mobility[c])))
                                        : std::string();
         const Vec2 ri = p_.positions[k.i];
         const Vec2 rj = p_.positions[k.j];
@@ -435,11 +447,12 @@ class SvgScene {
         break;
       case Swatch::force:
       case Swatch::sliding:
+      case Swatch::sliding_mark:
       case Swatch::open:
         swatch = 2.2 * font_;
         break;
-      case Swatch::colour_bar:  // "0", the bar and "1" after the label
-        swatch = 11.0 * font_;
+      case Swatch::colour_bar:  // the bottom label, the bar and "1" after the label
+        swatch = 10.0 * font_ + (bar_bottom_label().glyphs + 1.0) * glyph_width();
         break;
     }
     return swatch + item.label.glyphs * glyph_width();
@@ -494,11 +507,12 @@ class SvgScene {
     if (fn_max_ > 0.0)
       add(Swatch::force, text("width ∝ f") + sub("n") + text(", max f") + sub("n") +
                              text(" = " + sig(fn_max_, 3)));
-    if (any_sliding && !o_.colour_by_mobility) add(Swatch::sliding, text("sliding"));
+    if (any_sliding) add(by_mobility() ? Swatch::sliding_mark : Swatch::sliding, text("sliding"));
     if (any_open) add(Swatch::open, text("f") + sub("n") + text(" ≤ 0"));
-    if (o_.colour_by_mobility)
+    if (by_mobility())
       add(Swatch::colour_bar,
-          text("mobility K") + sub("t") + text("|ξ|/(μf") + sub("n") + text(")"));
+          text(log_scale() ? "log mobility K" : "mobility K") + sub("t") + text("|ξ|/(μf") +
+              sub("n") + text(")"));
     return items;
   }
 
@@ -591,10 +605,14 @@ class SvgScene {
         break;
       case Swatch::force:
         write_line(s_, "legend", a, b, o_.max_line_width,
-                   o_.colour_by_mobility ? hex(mobility_colour(0.5)) : kForceColour);
+                   by_mobility() ? hex(mobility_colour(0.5)) : kForceColour);
         break;
       case Swatch::sliding:
         write_line(s_, "legend", a, b, 0.5 * o_.max_line_width, kSlidingColour);
+        break;
+      case Swatch::sliding_mark:
+        write_line(s_, "legend", a, b, 0.5 * o_.max_line_width, hex(mobility_colour(1.0)));
+        write_ring("legend", Vec2{0.5 * (a.x + b.x), mid});
         break;
       case Swatch::open:
         s_ << "<line class=\"legend\" x1=\"" << num(a.x) << "\" y1=\"" << num(mid) << "\" x2=\""
@@ -605,17 +623,69 @@ class SvgScene {
     }
   }
 
-  /// "0 [gradient] 1" with the bar 8 font sizes long.
+  /// "0 [gradient] 1" (linear) or "10⁻⁴ [gradient] 1" (log) with the bar 8
+  /// font sizes long.
   void write_colour_bar(double x, double baseline) {
     const double bar = 8.0 * font_;
-    s_ << "<text x=\"" << num(x) << "\" y=\"" << num(baseline) << "\">0</text>\n";
-    const double bx = x + 1.0 * font_;
+    const Markup bottom = bar_bottom_label();
+    s_ << "<text x=\"" << num(x) << "\" y=\"" << num(baseline) << "\">" << bottom.xml
+       << "</text>\n";
+    const double bx = x + bottom.glyphs * glyph_width() + 0.45 * font_;
     s_ << "<rect x=\"" << num(bx) << "\" y=\"" << num(baseline - 0.8 * font_) << "\" width=\""
        << num(bar) << "\" height=\"" << num(0.8 * font_)
        << "\" fill=\"url(#jamode-mobility)\" stroke=\"#000000\" stroke-width=\"" << num(0.02)
        << "\"/>\n";
     s_ << "<text x=\"" << num(bx + bar + 0.3 * font_) << "\" y=\"" << num(baseline)
        << "\">1</text>\n";
+  }
+
+  bool by_mobility() const { return o_.contact_colour != ContactColour::stick_slip; }
+  bool log_scale() const { return o_.contact_colour == ContactColour::log_mobility; }
+
+  /// Where a mobility sits on the colour bar, in [0, 1]: the mobility itself,
+  /// or log10(mobility / min) / log10(1 / min) clamped (0 and anything below
+  /// log_mobility_min at the bottom).
+  double bar_position(double mobility) const {
+    if (!log_scale()) return mobility;
+    if (!(mobility > o_.log_mobility_min)) return 0.0;
+    return std::min(1.0, std::log10(mobility / o_.log_mobility_min) /
+                             std::log10(1.0 / o_.log_mobility_min));
+  }
+
+  Markup bar_bottom_label() const {
+    return text(log_scale() ? "≤" + power_of_ten_label(o_.log_mobility_min) : "0");
+  }
+
+  /// The sliding-contact mark: an open black ring (SVG coordinates).
+  void write_ring(const char* cls, Vec2 centre_svg) {
+    s_ << "<circle class=\"" << cls << "\" cx=\"" << num(centre_svg.x) << "\" cy=\""
+       << num(centre_svg.y) << "\" r=\"" << num(0.6 * o_.max_line_width)
+       << "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"" << num(0.04) << "\"/>\n";
+  }
+
+  /// Rings at the contact points of the sliding contacts (mobility colouring
+  /// only, where the line colour alone cannot tell sliding from nearly
+  /// sliding). The contact point divides the centre line in the ratio of the
+  /// diameters; a contact across the boundary gets one ring at each disk.
+  void write_sliding_marks() {
+    if (!by_mobility()) return;
+    s_ << "<g class=\"sliding-marks\">\n";
+    for (std::size_t c = 0; c < p_.contacts.size(); ++c) {
+      const Contact& k = p_.contacts[c];
+      if (!k.sliding || !(forces_.contacts[c].force.fn > 0.0)) continue;
+      const Vec2 ri = p_.positions[k.i];
+      const Vec2 rj = p_.positions[k.j];
+      const Vec2 d = p_.box.separation(ri, rj);
+      const double share_i = p_.diameters[k.i] / (p_.diameters[k.i] + p_.diameters[k.j]);
+      const Vec2 at_i = ri - share_i * d;
+      write_ring("sliding-mark", Vec2{at_i.x, -at_i.y});
+      const bool across = norm((ri - d) - rj) > 0.5 * L_;
+      if (across) {
+        const Vec2 at_j = rj + (1.0 - share_i) * d;
+        write_ring("sliding-mark", Vec2{at_j.x, -at_j.y});
+      }
+    }
+    s_ << "</g>\n";
   }
 
   const Packing& p_;
@@ -645,6 +715,8 @@ void DrawOptions::validate() const {
     bad("max_line_width", "must be finite and > 0", max_line_width);
   if (!(std::isfinite(min_line_width) && min_line_width >= 0.0 && min_line_width <= max_line_width))
     bad("min_line_width", "must lie in [0, max_line_width]", min_line_width);
+  if (!(std::isfinite(log_mobility_min) && log_mobility_min > 0.0 && log_mobility_min < 1.0))
+    bad("log_mobility_min", "must lie in (0, 1)", log_mobility_min);
   if (!(std::isfinite(font_pixels) && font_pixels > 0.0))
     bad("font_pixels", "must be finite and > 0", font_pixels);
 }

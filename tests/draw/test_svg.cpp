@@ -280,7 +280,7 @@ TEST_CASE("a packing without contacts draws disks and no contact lines", "[draw]
   CHECK_THAT(svg, Contains("contacts = 0"));
 }
 
-TEST_CASE("colour_by_mobility colours contacts from 0 to the Coulomb cone", "[draw]") {
+TEST_CASE("mobility colouring colours contacts from 0 to the Coulomb cone", "[draw]") {
   // Two sticking contacts, one with xi = 0 (mobility 0) and one on the cone,
   // Kt |xi| = mu f_n (mobility 1): the two ends of the colour map.
   Packing p = hand_packing(10.0, 0.0, {{4, 4}, {4.9, 4}, {6.5, 6}, {7.3, 6}}, {1.0, 1.0, 1.0, 1.0},
@@ -288,7 +288,7 @@ TEST_CASE("colour_by_mobility colours contacts from 0 to the Coulomb cone", "[dr
   const double kt = ModelParams{}.k_tangential;
   p.contacts[1].xi = p.mu * 0.2 / kt;
   DrawOptions o;
-  o.colour_by_mobility = true;
+  o.contact_colour = ContactColour::mobility;
   const std::string svg = draw(p, o);
   CHECK(xml_problem(svg).empty());
   CHECK_THAT(svg, Contains("id=\"jamode-mobility\""));
@@ -297,6 +297,84 @@ TEST_CASE("colour_by_mobility colours contacts from 0 to the Coulomb cone", "[dr
   CHECK(count(svg, "class=\"contact-image\"") == 0);
   CHECK(count(svg, "stroke=\"#0d0887\"/>") == 1);  // mobility 0
   CHECK(count(svg, "stroke=\"#fca636\"/>") == 1);  // mobility 1
+}
+
+/// Stroke colours of the lines of class `cls` ("contact", "sliding"), in
+/// document order.
+std::vector<std::string> strokes_of(const std::string& svg, const std::string& cls) {
+  const std::regex element("<line class=\"" + cls + "\"[^>]*stroke=\"(#[0-9a-f]{6})\"");
+  std::vector<std::string> strokes;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), element);
+       it != std::sregex_iterator(); ++it)
+    strokes.push_back((*it)[1].str());
+  return strokes;
+}
+
+TEST_CASE("mobility colours follow the linear and the log bar, sliding contacts ringed",
+          "[draw]") {
+  // Five equal pairs at r = 0.9 (f_n = K (1 - r) = 0.1, mu = 0.5), far from the
+  // edges so no periodic copies: stretches chosen so that Kt|xi|/(mu f_n) is
+  // 0, 1e-3, 1e-2, 0.25, and 1 for the last, which slides. The mobilities
+  // that land on a sample of the colour map have exact colours: on the linear
+  // bar 0.25 -> sample 2 (#6a00a8) and 1 -> sample 8 (#fca636); on the log bar
+  // from 1e-4, 1e-3 -> 2 and 1e-2 -> 4 (#b12a90), 0 -> the bottom (#0d0887).
+  Packing p = hand_packing(12.0, 0.0,
+                           {{2, 2}, {2.9, 2}, {2, 5}, {2.9, 5}, {2, 8}, {2.9, 8}, {6, 3},
+                            {6.9, 3}, {6, 7}, {6.9, 7}},
+                           std::vector<double>(10, 1.0), {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {8, 9}},
+                           0.5);
+  const double fn = 0.1;
+  const double cone_xi = p.mu * fn / ModelParams{}.k_tangential;  // Kt |xi| = mu f_n
+  const double mobilities[] = {0.0, 1e-3, 1e-2, 0.25, 1.0};
+  for (std::size_t c = 0; c < 5; ++c) p.contacts[c].xi = mobilities[c] * cone_xi;
+  p.contacts[4].sliding = true;
+  DrawOptions o;
+
+  SECTION("linear") {
+    o.contact_colour = ContactColour::mobility;
+    const std::string svg = draw(p, o);
+    CHECK(xml_problem(svg).empty());
+    const std::vector<std::string> sticking = strokes_of(svg, "contact");
+    REQUIRE(sticking.size() == 4);
+    CHECK(sticking[3] == "#6a00a8");
+    CHECK(strokes_of(svg, "sliding") == std::vector<std::string>{"#fca636"});
+    CHECK_THAT(svg, Contains(">0</text>"));
+  }
+  SECTION("log") {
+    o.contact_colour = ContactColour::log_mobility;
+    o.log_mobility_min = 1e-4;
+    const std::string svg = draw(p, o);
+    CHECK(xml_problem(svg).empty());
+    CHECK(strokes_of(svg, "contact") ==
+          std::vector<std::string>{"#0d0887", "#6a00a8", "#b12a90", strokes_of(svg, "contact")[3]});
+    CHECK(strokes_of(svg, "sliding") == std::vector<std::string>{"#fca636"});
+    CHECK_THAT(svg, Contains("≤10⁻⁴</text>") && Contains("log mobility"));
+  }
+  SECTION("the sliding contact is ringed at its contact point in both") {
+    for (const ContactColour colour : {ContactColour::mobility, ContactColour::log_mobility}) {
+      o.contact_colour = colour;
+      const std::string svg = draw(p, o);
+      // One ring in the picture, halfway between the equal disks (6, 7) and
+      // (6.9, 7) (SVG y = -y), and one in the legend.
+      CHECK(count(svg, "class=\"sliding-mark\"") == 1);
+      CHECK_THAT(svg, Contains("class=\"sliding-mark\" cx=\"6.45\" cy=\"-7\""));
+      CHECK(count(svg, "r=\"0.15\" fill=\"none\"") == 2);  // 0.6 max_line_width
+    }
+  }
+  SECTION("the default drawing has no colour bar and no rings") {
+    const std::string svg = draw(p, o);
+    CHECK(svg.find("jamode-mobility") == std::string::npos);
+    CHECK(svg.find("sliding-mark") == std::string::npos);
+    CHECK(count(svg, "class=\"sliding\"") == 1);
+    CHECK_THAT(svg, Contains("stroke=\"#0a7cff\""));  // the sliding group's colour
+  }
+  SECTION("log_mobility_min outside (0, 1) is named") {
+    o.contact_colour = ContactColour::log_mobility;
+    o.log_mobility_min = 1.0;
+    std::ostringstream out;
+    REQUIRE_THROWS_AS(write_svg(out, p, o), ConfigError);
+    REQUIRE_THROWS_WITH(write_svg(out, p, o), Contains("log_mobility_min"));
+  }
 }
 
 TEST_CASE("write_svg rejects bad options, bad packings and failing streams", "[draw]") {

@@ -22,9 +22,15 @@
 // "disk" or "rattler" (one per disk), "image" (periodic copies), "legend";
 // contacts "contact" (sticking, f_n > 0), "sliding", "open" (f_n <= 0), one
 // element per contact, and "contact-image" for their periodic copies.
-// With colour_by_mobility the sticking and sliding lines are coloured by
-// Kt|xi|/(mu f_n) (Measurements::mobility) on a colour bar from 0 to 1, so
-// sliding contacts sit at its top end.
+// With contact_colour = mobility the sticking and sliding lines are coloured
+// by Kt|xi|/(mu f_n) (Measurements::mobility) on a linear colour bar from 0 to
+// 1; with log_mobility by log10 of it from log_mobility_min (and everything
+// below, 0 included) to 1, which separates the many contacts far from sliding
+// (mobility ~ 1e-3, paper Fig. 9) that a linear bar paints alike. Either way
+// sliding contacts sit at the bar's top end and are also marked by a ring at
+// the contact point (class "sliding-mark", one per contact end drawn in the
+// box), so they stay apart from sticking contacts that are merely close to
+// the Coulomb cone.
 // The SVG user unit is the small diameter sigma_s; width and height are in
 // pixels (pixels_per_unit each). Text sizes are set in pixels so captions stay
 // legible at any scale.
@@ -38,11 +44,16 @@
 
 namespace jamode {
 
+/// What colours the contact lines: stick/slip (force colour, sliding in a
+/// second colour), or the mobility Kt|xi|/(mu f_n) on a linear or log scale.
+enum class ContactColour { stick_slip, mobility, log_mobility };
+
 struct DrawOptions {
   double pixels_per_unit = 30.0;    ///< scale: picture pixels per small diameter
   double margin = 1.5;              ///< band around the box where images show, in sigma_s
   bool show_images = true;          ///< draw periodic images and image boxes
-  bool colour_by_mobility = false;  ///< colour contacts by Kt|xi|/(mu f_n), with a colour bar
+  ContactColour contact_colour = ContactColour::stick_slip;  ///< colouring of contact lines
+  double log_mobility_min = 1e-4;  ///< log_mobility: bottom of the colour bar, in (0, 1)
   double max_line_width = 0.25;     ///< width of the line of the largest f_n, in sigma_s
   double min_line_width = 0.04;     ///< width floor so weak contacts stay visible, in sigma_s
   double font_pixels = 13.0;        ///< caption font size in pixels
