@@ -14,3 +14,12 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 # [slow] tests are left to the validation commands.
 catch_discover_tests(jamode_tests TEST_SPEC "~[slow]")
+
+# Smoke test of a validation command (validate/wp_events.cpp): the quick run of
+# the two-disk event work-precision study must finish with exit code 0 within
+# seconds. It checks that the study runs, not its figures. (Here rather than in
+# validate/, whose directory is added before enable_testing().)
+if(TARGET wp_events)
+  add_test(NAME validate.wp_events_quick COMMAND wp_events --quick)
+  set_tests_properties(validate.wp_events_quick PROPERTIES TIMEOUT 30 LABELS validate)
+endif()
