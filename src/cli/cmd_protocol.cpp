@@ -183,6 +183,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
     if (a.protocol == "B") {
       p["delta_gamma"] = exact(a.b.delta_gamma);
       p["B_max_strain"] = exact(a.b.max_strain);
+      if (a.b.reset_nascent_only) p["B_reset"] = "nascent";
     }
   } else {
     p["N"] = std::to_string(a.n_disks);
@@ -560,6 +561,10 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   app.add_option("--B-max-strain", a->b.max_strain,
                  "B: give up (failed) if still jammed after this strain")
       ->capture_default_str()
+      ->group(g);
+  app.add_flag("--B-reset-nascent", a->b.reset_nascent_only,
+               "B: after unjamming zero only the stretches of contacts the source lacks (an "
+               "experiment; SPEC 6.4 zeroes every one)")
       ->group(g);
   app.add_option("--u-tol", a->jamming.u_tol, "jammed: U_tol < U/N < 2 U_tol")
       ->capture_default_str()

@@ -19,6 +19,20 @@ void zero_stretches(Packing& packing) {
   }
 }
 
+void zero_nascent_stretches(Packing& packing, const Packing& source) {
+  // Both contact lists are sorted by (i, j).
+  std::size_t k = 0;
+  for (Contact& c : packing.contacts) {
+    const auto before = [&](const Contact& s) { return s.i < c.i || (s.i == c.i && s.j < c.j); };
+    while (k < source.contacts.size() && before(source.contacts[k])) ++k;
+    const bool persists =
+        k < source.contacts.size() && source.contacts[k].i == c.i && source.contacts[k].j == c.j;
+    if (persists) continue;
+    c.xi = 0.0;
+    c.sliding = false;
+  }
+}
+
 double overlap_removal_factor(const Packing& packing) {
   double factor = 1.0;
   for (const Contact& c : packing.contacts) {
@@ -136,7 +150,10 @@ ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options
     return r;
   }
   Packing p = std::move(u.state);
-  zero_stretches(p);
+  if (options.reset_nascent_only)
+    zero_nascent_stretches(p, source);
+  else
+    zero_stretches(p);
   // Back by the accumulated strain in one step, to the source's gamma.
   shear_packing(p, source.box.gamma - p.box.gamma);
   rejam_and_compare(r, source, p, relaxer, jamming);

@@ -229,6 +229,23 @@ TEST_CASE("protocol helpers - zeroed stretches - the overlap-removal factor", "[
   }
 }
 
+TEST_CASE("zero_nascent_stretches keeps the stretches of contacts the source has",
+          "[protocols][rejam]") {
+  Packing source;
+  source.contacts = {{0, 1, 1e-3, true}, {0, 3, -2e-3, false}, {2, 3, 4e-3, true}};
+  Packing p;
+  // (0, 1) and (2, 3) persist; (0, 2) and (1, 3) are nascent.
+  p.contacts = {{0, 1, 5e-4, true}, {0, 2, 1e-3, true}, {1, 3, -1e-3, true}, {2, 3, 3e-3, false}};
+  zero_nascent_stretches(p, source);
+  CHECK(p.contacts[0].xi == 5e-4);
+  CHECK(p.contacts[0].sliding);
+  CHECK(p.contacts[1].xi == 0.0);
+  CHECK_FALSE(p.contacts[1].sliding);
+  CHECK(p.contacts[2].xi == 0.0);
+  CHECK_FALSE(p.contacts[2].sliding);
+  CHECK(p.contacts[3].xi == 3e-3);
+}
+
 TEST_CASE("the unjamming direction lowers U to first order under affine shear",
           "[protocols][rejam]") {
   // With the stress conventions of docs/PHYSICS.md, dU/dgamma under an

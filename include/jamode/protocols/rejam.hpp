@@ -24,6 +24,10 @@ namespace jamode {
 /// Every stretch set to zero and every contact sticking.
 void zero_stretches(Packing& packing);
 
+/// The stretches of the contacts that `source` does not have set to zero
+/// (those sticking); the others keep theirs.
+void zero_nascent_stretches(Packing& packing, const Packing& source);
+
 /// The decompression factor s >= 1 that brings every contact to r >= sigma_ij
 /// (1 if nothing overlaps).
 double overlap_removal_factor(const Packing& packing);
@@ -39,6 +43,11 @@ struct ProtocolBOptions {
   double delta_gamma = 1e-12;  ///< unjamming increment (magnitude)
   /// The unjamming loop gives up (status failed) past this accumulated strain.
   double max_strain = 1e-5;
+  /// Which stretches are zeroed after unjamming: every remaining contact's
+  /// (SPEC 6.4, the default), or only those of contacts the source packing
+  /// did not have ("nascent": the paper's words read literally; the
+  /// contacts that persist keep their stretch). Not SPEC: an experiment.
+  bool reset_nascent_only = false;
   void validate() const;
 };
 
