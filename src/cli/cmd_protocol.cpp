@@ -126,7 +126,7 @@ void validate(ProtocolArgs& a) {
   named("--force-tol/--kinetic-tol/--energy-floor/--max-steps/--max-wall",
         [&] { a.minimizer.validate(); });
   a.backend.set_tolerances(a.atol, a.rtol);
-  a.backend.set_sundials_roots(a.backend.sundials_roots);
+  a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
   named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window/--return-events", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
@@ -160,7 +160,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["table"] = a.backend.arkode.table;
   p["implicit_table"] = a.backend.arkode.implicit_table;
   p["max_order"] = std::to_string(a.backend.cvode.max_order);
-  p["event_location"] = a.backend.sundials_roots ? "sundials" : "jamode";
+  p["event_location"] = a.backend.arkode.sundials_roots ? "sundials" : "jamode";
   p["switch_window"] = std::to_string(a.backend.hybrid.window);
   p["switch_decay"] = exact(a.backend.hybrid.decay);
   p["stiff_window"] = std::to_string(a.backend.hybrid.stiff_window);
@@ -595,7 +595,7 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->capture_default_str()
       ->group(g);
   add_switch_options(app, a->backend.hybrid, g);
-  app.add_flag("--sundials-roots", a->backend.sundials_roots,
+  app.add_flag("--sundials-roots", a->backend.arkode.sundials_roots,
                "locate events with SUNDIALS' root finder instead of jamode's (cross-check)")
       ->group(g);
   app.add_option("--dt", a->dt, "time step of the fixed-step backends (default: verlet 0.05, euler 0.1)")->group(g);

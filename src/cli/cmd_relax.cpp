@@ -46,7 +46,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.minimizer.rule = a.stop == "paper" ? StopRule::paper : StopRule::strict;
   a.minimizer.validate();
   a.backend.set_tolerances(a.atol, a.rtol);
-  a.backend.set_sundials_roots(a.backend.sundials_roots);
+  a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
   a.backend.set_klu_ordering(a.klu_ordering);
   a.backend.validate();
@@ -117,7 +117,7 @@ void add_relax_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
       ->capture_default_str();
-  cmd->add_flag("--sundials-roots", a->backend.sundials_roots,
+  cmd->add_flag("--sundials-roots", a->backend.arkode.sundials_roots,
                 "locate events with SUNDIALS' root finder instead of jamode's (cross-check)");
   cmd->add_option("--rtol", a->rtol, "relative tolerance (every adaptive backend)")->capture_default_str();
   cmd->add_option("--klu-ordering", a->klu_ordering,

@@ -205,14 +205,17 @@ void ArkodeIntegrator::set_tolerances() {
 }
 
 void ArkodeIntegrator::set_roots() {
-  rootsfound_.assign(system_->n_roots(), 0);
   if (!options_.sundials_roots) {
-    if (h_->dense) N_VDestroy(h_->dense);
-    h_->dense = N_VClone(h_->y);
+    if (h_->dense && N_VGetLength(h_->dense) != N_VGetLength(h_->y)) {
+      N_VDestroy(h_->dense);
+      h_->dense = nullptr;
+    }
+    if (!h_->dense) h_->dense = N_VClone(h_->y);
     if (!h_->dense) throw IntegrationError(name() + ": cannot allocate the dense-output vector");
     locator_.arm(*system_, t_, N_VGetArrayPointer(h_->y));
     return;
   }
+  rootsfound_.assign(system_->n_roots(), 0);
   check(STEP(RootInit, h_->mem, static_cast<int>(system_->n_roots()), &Callbacks::roots),
         "ARKStepRootInit");
   std::vector<int> dir = system_->root_directions();
@@ -320,17 +323,12 @@ AdvanceResult ArkodeIntegrator::advance(double t_limit) {
   if (flag < 0) fail(flag, "ARKStepEvolve");
   t_ = tret;
   if (!options_.sundials_roots) {
-    const auto dense = [this](double t, double* out) {
+    const auto dense = [this](double t) {
       check(STEP(GetDky, h_->mem, t, 0, h_->dense), "ARKStepGetDky");
-      const double* d = N_VGetArrayPointer(h_->dense);
-      std::copy(d, d + system_->size(), out);
+      return static_cast<const double*>(N_VGetArrayPointer(h_->dense));
     };
-    double t_root = t_;
-    if (locator_.locate(*system_, t_, N_VGetArrayPointer(h_->y), dense, t_root, y_root_,
-                        rootsfound_)) {
-      t_ = t_root;
-      const EventOutcome outcome =
-          system_->handle_events(t_, y_root_.data(), rootsfound_.data());
+    EventOutcome outcome;
+    if (locator_.apply_next_event(*system_, t_, N_VGetArrayPointer(h_->y), dense, outcome)) {
       restart(outcome.size_changed);
       return {AdvanceStatus::event, t_};
     }

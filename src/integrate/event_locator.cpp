@@ -54,9 +54,16 @@ bool EventLocator::crossed(std::size_t r, double g) const {
   return (g0 < 0.0 && g > 0.0) || (g0 > 0.0 && g < 0.0);
 }
 
+bool EventLocator::apply_next_event(DiskSystem& system, double& t, const double* y_new,
+                                    const DenseOutput& dense, EventOutcome& outcome) {
+  if (!locate(system, t, y_new, dense)) return false;
+  t = t_root_;
+  outcome = system.handle_events(t_root_, y_root_.data(), found_.data());
+  return true;
+}
+
 bool EventLocator::locate(const DiskSystem& system, double t_new, const double* y_new,
-                          const DenseOutput& dense, double& t_root, std::vector<double>& y_root,
-                          std::vector<int>& found) {
+                          const DenseOutput& dense) {
   const std::size_t n = system.size();
   const std::size_t m = system.n_roots();
   g_new_.resize(m);
@@ -75,11 +82,9 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
   const double h = t_new - t_old;
   const double tol = 100.0 * std::numeric_limits<double>::epsilon() * (std::fabs(t_new) + std::fabs(h));
   auto side = [&](std::size_t r) { return static_cast<double>(direction_[r]); };
-  scratch_.assign(y_new, y_new + n);
   auto dense_root = [&](std::size_t r, double t) {
-    dense(t, scratch_.data());
     ++dense_evals_;
-    return system.root_value(r, t, scratch_.data());
+    return system.root_value(r, t, dense(t));
   };
 
   // Local roots on a cubic Hermite interpolant of the entries they read.
@@ -87,10 +92,14 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
   std::size_t first = m;
   double t_first = t_new;
   bool have_slopes = false;
+  std::vector<double>& y_root = y_root_;
   y_root.assign(y_new, y_new + n);
-  for (const std::size_t r : crossed_) {
+  local_.assign(crossed_.size(), 0);
+  for (std::size_t k = 0; k < crossed_.size(); ++k) {
+    const std::size_t r = crossed_[k];
     inputs_.clear();
     if (!system.root_inputs(r, inputs_)) continue;
+    local_[k] = 1;
     if (!have_slopes) {
       f_old_.resize(n);
       f_new_.resize(n);
@@ -102,8 +111,8 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
       const double s = (t - t_old) / h, s2 = s * s, s3 = s2 * s;
       const double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s) * h;
       const double h01 = 3 * s2 - 2 * s3, h11 = (s3 - s2) * h;
-      for (const std::size_t k : inputs_)
-        y_root[k] = h00 * y_old_[k] + h10 * f_old_[k] + h01 * y_new[k] + h11 * f_new_[k];
+      for (const std::size_t e : inputs_)
+        y_root[e] = h00 * y_old_[e] + h10 * f_old_[e] + h01 * y_new[e] + h11 * f_new_[e];
       return system.root_value(r, t, y_root.data());
     };
     double a = t_old, b = t_new;
@@ -147,9 +156,9 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
   }
 
   // Non-local roots: located only if one has crossed by t_star already.
-  for (const std::size_t r : crossed_) {
-    inputs_.clear();
-    if (system.root_inputs(r, inputs_)) continue;
+  for (std::size_t k = 0; k < crossed_.size(); ++k) {
+    if (local_[k]) continue;
+    const std::size_t r = crossed_[k];
     const double g_star = t_star < t_new ? dense_root(r, t_star) : g_new_[r];
     if (!(g_star * side(r) > 0.0)) continue;
     double a = t_old, b = t_star;
@@ -160,23 +169,24 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
 
   // Every root that has crossed by t_star is applied there.
   if (t_star < t_new) {
-    dense(t_star, y_root.data());
+    const double* y_star = dense(t_star);
     ++dense_evals_;
+    y_root.assign(y_star, y_star + n);
   } else {
     y_root.assign(y_new, y_new + n);
   }
   system.roots(t_star, y_root.data(), g_new_.data());
-  found.assign(m, 0);
+  found_.assign(m, 0);
   bool any = false;
   for (const std::size_t r : crossed_)
     if (crossed(r, g_new_[r])) {
-      found[r] = 1;
+      found_[r] = 1;
       any = true;
     }
-  // root_value and roots() agree to the bit; this only guards the event
-  // that set t_star against a disagreement in the last digit.
-  if (!any) found[first] = 1;
-  t_root = t_star;
+  // root_value and roots() share their formulas; this only guards the
+  // event that set t_star against a disagreement in the last digit.
+  if (!any) found_[first] = 1;
+  t_root_ = t_star;
   return true;
 }
 

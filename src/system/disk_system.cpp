@@ -258,10 +258,7 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
   ++root_evals_;
   // Held pairs get a constant +1: their roots can never cross zero.
   std::size_t k = 0;
-  for (const auto& p : candidates_) {
-    const double r = norm(packing_.box.separation(position(y, p.i), position(y, p.j)));
-    g[k++] = is_held(p.i, p.j) ? 1.0 : packing_.mean_diameter(p.i, p.j) - r;
-  }
+  for (const auto& p : candidates_) g[k++] = creation_root(p, y);
   compute_forces(y);
   const auto& cs = contacts();
   for (std::size_t c = 0; c < cs.size(); ++c)
@@ -287,11 +284,8 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
       g[root_coulomb_ + c] = value;
     }
   }
-  const double half_skin2 = 0.25 * options_.skin * options_.skin;
-  for (std::size_t i = 0; i < n_disks_; ++i)
-    g[root_neighbour_ + i] =
-        half_skin2 - norm2(packing_.box.separation(position(y, i), build_positions_[i]));
-  g[root_timer_] = next_release_ < 1e299 ? next_release_ - t : 1.0;
+  for (std::size_t i = 0; i < n_disks_; ++i) g[root_neighbour_ + i] = neighbour_root(i, y);
+  g[root_timer_] = timer_root(t);
   // Ties go to the current mode. Every armed root is positive while its mode
   // is valid (direction -1), except creation (sigma_ij - r, direction +1,
   // negative while apart), so an exact 0 becomes a tiny value of sign
@@ -305,18 +299,29 @@ void DiskSystem::roots(double t, const double* y, double* g) const {
   // later (tests/integrate/test_engine_relax.cpp). 1e-100 is far below any
   // physical g yet its products with them stay clear of underflow
   // (SUNDIALS.md 4).
-  for (std::size_t r = 0; r < root_direction_.size(); ++r)
-    if (g[r] == 0.0) g[r] = -root_direction_[r] * 1e-100;
+  for (std::size_t r = 0; r < root_direction_.size(); ++r) g[r] = off_zero(r, g[r]);
+}
+
+double DiskSystem::creation_root(const CandidatePair& p, const double* y) const {
+  // Held pairs get a constant +1: their roots can never cross zero.
+  if (is_held(p.i, p.j)) return 1.0;
+  return packing_.mean_diameter(p.i, p.j) -
+         norm(packing_.box.separation(position(y, p.i), position(y, p.j)));
+}
+
+double DiskSystem::neighbour_root(std::size_t i, const double* y) const {
+  return 0.25 * options_.skin * options_.skin -
+         norm2(packing_.box.separation(position(y, i), build_positions_[i]));
+}
+
+double DiskSystem::timer_root(double t) const {
+  return next_release_ < 1e299 ? next_release_ - t : 1.0;
 }
 
 double DiskSystem::root_value(std::size_t r, double t, const double* y) const {
   double g;
   if (r < root_breakage_) {
-    const auto& p = candidates_[r];
-    g = is_held(p.i, p.j)
-            ? 1.0
-            : packing_.mean_diameter(p.i, p.j) -
-                  norm(packing_.box.separation(position(y, p.i), position(y, p.j)));
+    g = creation_root(candidates_[r], y);
   } else if (r < root_neighbour_) {
     const bool breakage = r < root_coulomb_;
     const std::size_t c = r - (breakage ? root_breakage_ : root_coulomb_);
@@ -336,13 +341,11 @@ double DiskSystem::root_value(std::size_t r, double t, const double* y) const {
                             omega_[k.j]);
     }
   } else if (r < root_timer_) {
-    const std::size_t i = r - root_neighbour_;
-    g = 0.25 * options_.skin * options_.skin -
-        norm2(packing_.box.separation(position(y, i), build_positions_[i]));
+    g = neighbour_root(r - root_neighbour_, y);
   } else {
-    g = next_release_ < 1e299 ? next_release_ - t : 1.0;
+    g = timer_root(t);
   }
-  return g == 0.0 ? -root_direction_[r] * 1e-100 : g;  // as roots()
+  return off_zero(r, g);
 }
 
 bool DiskSystem::root_inputs(std::size_t r, std::vector<std::size_t>& inputs) const {

@@ -84,7 +84,6 @@ class ArkodeIntegrator final : public Integrator {
   bool stop_set_ = false;
   std::vector<int> rootsfound_;
   EventLocator locator_;
-  std::vector<double> y_root_;
   std::exception_ptr pending_;
   std::string last_message_;
   SolverStats accumulated_;

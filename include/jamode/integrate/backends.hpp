@@ -29,10 +29,9 @@ struct BackendOptions {
     arkode.atol = cvode.atol = atol;
     arkode.rtol = cvode.rtol = rtol;
   }
-  /// Event location of the SUNDIALS backends: SUNDIALS' root finder (true)
+  /// Event location of every SUNDIALS backend: SUNDIALS' root finder (true)
   /// or jamode's EventLocator (false, the default).
-  bool sundials_roots = false;
-  void set_sundials_roots(bool on) { sundials_roots = arkode.sundials_roots = cvode.sundials_roots = on; }
+  void set_sundials_roots(bool on) { arkode.sundials_roots = cvode.sundials_roots = on; }
   /// Sets the step of every fixed-step backend (verlet, euler).
   void set_time_step(double dt) { verlet.dt = euler.dt = dt; }
   /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".

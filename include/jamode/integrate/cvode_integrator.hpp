@@ -77,7 +77,6 @@ class CvodeIntegrator final : public Integrator {
   double t_ = 0.0;
   std::vector<int> rootsfound_;
   EventLocator locator_;
-  std::vector<double> y_root_;
   std::exception_ptr pending_;
   std::string last_message_;
   SolverStats accumulated_;  // counters of solver instances already re-initialised

@@ -34,31 +34,36 @@ namespace jamode {
 
 class EventLocator {
  public:
-  /// The solver's dense output over its last step: y (k = 0) at t into out.
-  using DenseOutput = std::function<void(double t, double* out)>;
+  /// The solver's dense output over its last step: the state at t, in the
+  /// solver's own storage (valid until the next call).
+  using DenseOutput = std::function<const double*(double t)>;
 
   /// Starts a mode at (t, y): the root values every crossing is judged from.
   void arm(const DiskSystem& system, double t, const double* y);
 
-  /// After a step that ended at (t_new, y_new): true if a root function
-  /// crossed zero in its direction during the step; then t_root, y_root (the
-  /// state there) and found (one flag per root function, as SUNDIALS'
-  /// rootsfound) describe the event. Otherwise the step end becomes the
-  /// start of the next check.
-  bool locate(const DiskSystem& system, double t_new, const double* y_new,
-              const DenseOutput& dense, double& t_root, std::vector<double>& y_root,
-              std::vector<int>& found);
+  /// After a step that ended at (t_new, y_new): if a root function crossed
+  /// zero in its direction during the step, applies the event at its time
+  /// (DiskSystem::handle_events), sets t to that time and returns true with
+  /// what the system did in `outcome`; the caller then restarts its solver.
+  /// Otherwise the step end becomes the start of the next check.
+  bool apply_next_event(DiskSystem& system, double& t, const double* y_new,
+                        const DenseOutput& dense, EventOutcome& outcome);
 
-  /// Dense-output evaluations so far (each one pass over y).
+  /// Dense-output evaluations so far.
   std::int64_t dense_evaluations() const { return dense_evals_; }
 
  private:
   bool crossed(std::size_t r, double g) const;
+  bool locate(const DiskSystem& system, double t_new, const double* y_new,
+              const DenseOutput& dense);
 
   std::vector<int> direction_;
   double t_old_ = 0.0;
-  std::vector<double> y_old_, g_old_, g_new_, f_old_, f_new_, scratch_;
+  double t_root_ = 0.0;
+  std::vector<double> y_old_, g_old_, g_new_, f_old_, f_new_, y_root_;
+  std::vector<int> found_;
   std::vector<std::size_t> crossed_, inputs_;
+  std::vector<char> local_;  // per crossed root: reads only root_inputs()
   std::int64_t dense_evals_ = 0;
 };
 

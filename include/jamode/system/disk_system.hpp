@@ -182,6 +182,14 @@ class DiskSystem {
     return frictional_ ? y[xi_index(c)] : 0.0;
   }
   void compute_forces(const double* y) const;
+  // Root functions shared by roots() and root_value().
+  double creation_root(const CandidatePair& p, const double* y) const;
+  double neighbour_root(std::size_t i, const double* y) const;
+  double timer_root(double t) const;
+  /// An exact 0 of root r moved to a tiny value of sign -direction (see roots()).
+  double off_zero(std::size_t r, double g) const {
+    return g == 0.0 ? -root_direction_[r] * 1e-100 : g;
+  }
   void disk_velocities(double t, const double* y) const;
   void rebuild_neighbours();
   void settle_sliding_modes(double t);
