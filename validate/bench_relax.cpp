@@ -19,8 +19,12 @@
 // validate/work_precision.py turns the CSV into the per-scene tables and the
 // target ratios.
 //
-// Usage: bench_relax [--full] [--sizes N,...] [--phi P,...] [--rule strict|paper|both]
+// Usage: bench_relax [--full] [--sizes N,...] [--phi P,...] [--mu M,...]
+//                    [--atols A,...] [--rule strict|paper|both]
 //                    [--force-tol T] [--only METHOD] [--csv FILE]
+// --mu (default 0,0.1) picks the friction coefficients; --atols (default
+// 1e-8,1e-10,1e-12) the tolerance sweep of the adaptive backends. Every run
+// reports Delta r and Delta Sigma_hat_xy from the reference.
 // --force-tol (default 1e-6, the strict rule's) sets where every run stops;
 // with the default, Delta r of the accurate runs sits at the floor that the
 // rule leaves (~4e-7 at N = 128); a tighter one (down to above the
@@ -72,12 +76,15 @@ int main(int argc, char** argv) {
   std::string only;            // run just this method (and the reference)
   std::vector<double> phis = {0.86};
   std::vector<int> sizes = {32, 128};
+  std::vector<double> mus = {0.0, 0.1};
+  std::vector<double> atols = {1e-8, 1e-10, 1e-12};
   std::vector<StopRule> rules = {StopRule::strict, StopRule::paper};
   double force_tol = MinimizerOptions{}.force_tol;  // of the strict rule, for every run
   auto usage = [] {
     std::fprintf(stderr,
                  "usage: bench_relax [--full] [--sizes N,N,...] [--phi P,P,...] "
-                 "[--rule strict|paper|both] [--force-tol T] [--only METHOD] [--csv FILE]\n");
+                 "[--mu M,M,...] [--atols A,A,...] [--rule strict|paper|both] [--force-tol T] "
+                 "[--only METHOD] [--csv FILE]\n");
     return 2;
   };
   auto list = [](const char* text) {
@@ -102,6 +109,15 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--phi") && has_value) {
       phis = list(argv[++k]);
       if (phis.empty()) return usage();
+    } else if (!std::strcmp(argv[k], "--mu") && has_value) {
+      mus = list(argv[++k]);
+      if (mus.empty() || std::any_of(mus.begin(), mus.end(), [](double m) { return !(m >= 0); }))
+        return usage();
+    } else if (!std::strcmp(argv[k], "--atols") && has_value) {
+      atols = list(argv[++k]);
+      if (atols.empty() ||
+          std::any_of(atols.begin(), atols.end(), [](double a) { return !(a > 0 && a < 1); }))
+        return usage();
     } else if (!std::strcmp(argv[k], "--sizes") && has_value) {
       const std::vector<double> v = list(argv[++k]);
       if (v.empty()) return usage();
@@ -126,7 +142,7 @@ int main(int argc, char** argv) {
     std::fprintf(csv,
                  "N,mu,phi,rule,method,setting,status,wall_s,rhs,roots,steps,jac,lin_setups,"
                  "lin_solves,creation,breakage,stick_to_slip,slip_to_stick,rebuilds,holds,"
-                 "U_per_N,rel_force,delta_r,same_network\n");
+                 "U_per_N,rel_force,delta_r,same_network,sigma_hat_xy,delta_sigma_hat_xy\n");
   auto wanted = [&](const std::string& method) { return only.empty() || only == method; };
 
   std::printf("%5s %4s %5s %6s %-11s %-16s %-10s %8s %9s %8s %7s %6s %7s %6s %6s %6s %6s %5s %12s %9s %9s %4s\n",
@@ -135,7 +151,7 @@ int main(int argc, char** argv) {
               "relF", "dr", "net");
   for (int n : sizes)
     for (double phi : phis)
-    for (double mu : {0.0, 0.1}) {
+    for (double mu : mus) {
       GenerateOptions g;
       g.n_disks = n;
       g.phi = phi;
@@ -160,7 +176,7 @@ int main(int argc, char** argv) {
         std::vector<Run> runs;
         runs.push_back({"reference", "atol=1e-13", reference});
         for (const char* name : {"arkode-erk", "erk-bdf", "arkode-dirk", "cvode-bdf"})
-          for (double atol : {1e-8, 1e-10, 1e-12}) {
+          for (double atol : atols) {
             if (!wanted(name)) continue;
             BackendOptions b;
             b.name = name;
@@ -208,7 +224,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(s.events.neighbour_rebuilds), m.residuals.energy_per_disk,
               m.residuals.rel_force, c.delta_r, c.same_network ? "same" : "diff");
           if (csv)
-            std::fprintf(csv, "%d,%g,%g,%s,%s,\"%s\",%s,%.6f,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%.10e,%.3e,%.3e,%d\n",
+            std::fprintf(csv, "%d,%g,%g,%s,%s,\"%s\",%s,%.6f,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%lld,%.10e,%.3e,%.3e,%d,%.10e,%.3e\n",
                          n, mu, phi, to_string(rule), r.method.c_str(), r.setting.c_str(),
                          to_string(m.status), s.wall_seconds,
                          static_cast<long long>(s.rhs_evals), static_cast<long long>(s.root_evals),
@@ -221,7 +237,8 @@ int main(int argc, char** argv) {
                          static_cast<long long>(s.events.neighbour_rebuilds),
                          static_cast<long long>(s.events.chatter_holds),
                          m.residuals.energy_per_disk, m.residuals.rel_force, c.delta_r,
-                         c.same_network ? 1 : 0);
+                         c.same_network ? 1 : 0, measure(m.packing).sigma_hat_xy,
+                         c.delta_sigma_hat_xy);
           std::fflush(stdout);
           if (csv) std::fflush(csv);
         }
