@@ -184,6 +184,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
       p["delta_gamma"] = exact(a.b.delta_gamma);
       p["B_max_strain"] = exact(a.b.max_strain);
       if (a.b.reset_nascent_only) p["B_reset"] = "nascent";
+      if (a.b.keep_stretches) p["B_reset"] = "none";
     }
   } else {
     p["N"] = std::to_string(a.n_disks);
@@ -566,6 +567,11 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                "B: after unjamming zero only the stretches of contacts the source lacks (an "
                "experiment; SPEC 6.4 zeroes every one)")
       ->group(g);
+  app.add_flag("--B-keep-stretches", a->b.keep_stretches,
+               "B: zero no stretch after unjamming (an experiment, to measure what SPEC 6.4's "
+               "reset changes)")
+      ->group(g)
+      ->excludes("--B-reset-nascent");
   app.add_option("--u-tol", a->jamming.u_tol, "jammed: U_tol < U/N < 2 U_tol")
       ->capture_default_str()
       ->group(g);

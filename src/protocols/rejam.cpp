@@ -49,6 +49,8 @@ void ProtocolBOptions::validate() const {
     msg << "B.delta_gamma must lie in (0, 1e-3) (got " << delta_gamma << ")";
   else if (!(max_strain >= delta_gamma && max_strain < 1))
     msg << "B.max_strain must lie in [delta_gamma, 1) (got " << max_strain << ")";
+  else if (keep_stretches && reset_nascent_only)
+    msg << "B: keep_stretches and reset_nascent_only exclude each other";
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
@@ -150,10 +152,13 @@ ProtocolResult protocol_b(const Packing& source, const ProtocolBOptions& options
     return r;
   }
   Packing p = std::move(u.state);
-  if (options.reset_nascent_only)
+  if (options.keep_stretches) {
+    // the experiment without the reset: every stretch as the unjamming left it
+  } else if (options.reset_nascent_only) {
     zero_nascent_stretches(p, source);
-  else
+  } else {
     zero_stretches(p);
+  }
   // Back by the accumulated strain in one step, to the source's gamma.
   shear_packing(p, source.box.gamma - p.box.gamma);
   rejam_and_compare(r, source, p, relaxer, jamming);

@@ -246,6 +246,16 @@ TEST_CASE("zero_nascent_stretches keeps the stretches of contacts the source has
   CHECK(p.contacts[3].xi == 3e-3);
 }
 
+TEST_CASE("protocol B's reset experiments exclude each other", "[protocols][rejam]") {
+  ProtocolBOptions b;
+  b.keep_stretches = true;
+  CHECK_NOTHROW(b.validate());
+  b.reset_nascent_only = true;
+  CHECK_THROWS_AS(b.validate(), ConfigError);
+  b.keep_stretches = false;
+  CHECK_NOTHROW(b.validate());
+}
+
 TEST_CASE("the unjamming direction lowers U to first order under affine shear",
           "[protocols][rejam]") {
   // With the stress conventions of docs/PHYSICS.md, dU/dgamma under an

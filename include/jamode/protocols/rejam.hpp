@@ -48,6 +48,9 @@ struct ProtocolBOptions {
   /// did not have ("nascent": the paper's words read literally; the
   /// contacts that persist keep their stretch). Not SPEC: an experiment.
   bool reset_nascent_only = false;
+  /// Zero no stretch at all: B without the reset, to measure what the reset
+  /// itself changes. Not SPEC: an experiment; excludes reset_nascent_only.
+  bool keep_stretches = false;
   void validate() const;
 };
 
