@@ -5,6 +5,12 @@ option(JAMODE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(JAMODE_BUILD_VALIDATE "Build the validation and benchmark programs" ON)
 option(JAMODE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 option(JAMODE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# jamode-mpi, the same commands with --protocol ensembles spread over MPI
+# ranks (README.md, docs/ARCHITECTURE.md). AUTO builds it when an MPI library
+# is found, ON requires one, OFF never builds it. The jamode binary and the
+# library never link MPI, whatever this says.
+set(JAMODE_MPI AUTO CACHE STRING "Build jamode-mpi (AUTO: when MPI is found; ON: require MPI; OFF)")
+set_property(CACHE JAMODE_MPI PROPERTY STRINGS AUTO ON OFF)
 
 if(JAMODE_SANITIZE)
   # Every target, so that the tests, the CLI and the library agree; UBSan
@@ -62,6 +68,7 @@ add_library(jamode_lib STATIC
   src/io/atomic_file.cpp
   src/io/hdf5_handle.cpp
   src/io/packing_file.cpp
+  src/io/record_bytes.cpp
   src/draw/svg.cpp
   src/cli/cli.cpp
   src/cli/cmd_generate.cpp
@@ -89,6 +96,35 @@ endif()
 
 add_executable(jamode src/cli/main.cpp)
 target_link_libraries(jamode PRIVATE jamode_lib jamode_warnings)
+
+# Serial HDF5 stays: under MPI only rank 0 touches files.
+set(MPI_DETERMINE_LIBRARY_VERSION TRUE)  # to tell Open MPI's launcher apart
+if(JAMODE_MPI STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS C)
+elseif(JAMODE_MPI STREQUAL "AUTO")
+  find_package(MPI QUIET COMPONENTS C)
+  if(NOT MPI_C_FOUND)
+    message(STATUS "MPI not found: jamode-mpi is not built (JAMODE_MPI=AUTO)")
+  endif()
+elseif(NOT JAMODE_MPI STREQUAL "OFF")
+  message(FATAL_ERROR "JAMODE_MPI must be AUTO, ON or OFF (got '${JAMODE_MPI}')")
+endif()
+if(MPI_C_FOUND AND NOT JAMODE_MPI STREQUAL "OFF")
+  # The tests start more ranks than a small machine has cores; Open MPI's
+  # launcher needs to be told that this is fine (MPICH's allows it anyway).
+  set(JAMODE_MPIEXEC_PREFLAGS "")
+  if(MPI_C_LIBRARY_VERSION_STRING MATCHES "Open MPI")
+    set(JAMODE_MPIEXEC_PREFLAGS "--oversubscribe")
+  endif()
+  add_library(jamode_mpi STATIC src/parallel/mpi_ensemble.cpp)
+  target_link_libraries(jamode_mpi PUBLIC jamode_lib PRIVATE jamode_warnings MPI::MPI_C)
+  # The C API from C++: keep mpi.h from pulling in the removed C++ bindings,
+  # which would need the C++ MPI library.
+  target_compile_definitions(jamode_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  add_executable(jamode-mpi src/cli/main_mpi.cpp)
+  target_link_libraries(jamode-mpi PRIVATE jamode_mpi jamode_lib jamode_warnings)
+  message(STATUS "jamode-mpi: built (MPI ${MPI_C_VERSION}, ${MPIEXEC_EXECUTABLE} ${JAMODE_MPIEXEC_PREFLAGS})")
+endif()
 
 if(JAMODE_BUILD_VALIDATE)
   add_subdirectory(validate)

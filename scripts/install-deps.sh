@@ -7,6 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libsundials-dev libsuitesparse-dev libeigen3-dev
   libhdf5-dev hdf5-tools catch2 libcli11-dev
+  libopenmpi-dev openmpi-bin
   python3 python3-numpy python3-h5py python3-matplotlib
 )
 

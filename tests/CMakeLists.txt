@@ -3,6 +3,8 @@ include(Catch)
 
 # One test executable, files laid out like the modules.
 file(GLOB_RECURSE JAMODE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# tests/parallel/ needs MPI and its launcher: a test executable of its own.
+list(FILTER JAMODE_TEST_SOURCES EXCLUDE REGEX "/parallel/[^/]+\\.cpp$")
 add_executable(jamode_tests ${JAMODE_TEST_SOURCES})
 target_link_libraries(jamode_tests PRIVATE jamode_lib jamode_warnings Catch2::Catch2 hdf5::hdf5)
 target_include_directories(jamode_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -11,9 +13,33 @@ target_compile_definitions(jamode_tests PRIVATE
   JAMODE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 add_dependencies(jamode_tests jamode)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+# The [mpi] tests run jamode-mpi under the MPI launcher found with it; without
+# it they report themselves skipped (tests/cli/test_mpi.cpp).
+if(TARGET jamode-mpi)
+  target_compile_definitions(jamode_tests PRIVATE
+    JAMODE_MPI_BINARY="$<TARGET_FILE:jamode-mpi>"
+    JAMODE_MPIEXEC="${MPIEXEC_EXECUTABLE} ${JAMODE_MPIEXEC_PREFLAGS}")
+  add_dependencies(jamode_tests jamode-mpi)
+endif()
 
 # [slow] tests are left to the validation commands.
-catch_discover_tests(jamode_tests TEST_SPEC "~[slow]")
+catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]")
+catch_discover_tests(jamode_tests TEST_SPEC "[mpi]~[slow]"
+  PROPERTIES LABELS mpi TIMEOUT 300 SKIP_REGULAR_EXPRESSION "jamode-mpi.not.built")
+
+# The MPI distributor on synthetic tasks, on 3 ranks (2 cores suffice: the
+# ranks mostly wait). Open MPI refuses to start as root unless told, as in
+# containers and CI; the variables are ignored otherwise.
+if(TARGET jamode_mpi)
+  add_executable(jamode_mpi_tests parallel/test_mpi_ensemble.cpp)
+  target_link_libraries(jamode_mpi_tests PRIVATE jamode_mpi jamode_warnings Catch2::Catch2)
+  add_test(NAME parallel.mpi_ensemble
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${JAMODE_MPIEXEC_PREFLAGS}
+                   ${MPIEXEC_PREFLAGS} $<TARGET_FILE:jamode_mpi_tests> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(parallel.mpi_ensemble PROPERTIES
+    TIMEOUT 120 LABELS mpi
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endif()
 
 # Smoke test of a validation command (validate/wp_events.cpp): the quick run of
 # the two-disk event work-precision study must finish with exit code 0 within

@@ -28,6 +28,11 @@ std::string joined_command_line(int argc, const char* const* argv) {
 }  // namespace
 
 int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  return run_cli(argc, argv, out, err, nullptr);
+}
+
+int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+            TaskDistributor* distributor) {
   CLI::App app{"jamode: mechanically stable packings of frictional disks in 2D\n"
                "(bidisperse disks, Lees-Edwards box, Cundall-Strack friction).\n"
                "Units: lengths in small-disk diameters, K = m = b_n = 1.",
@@ -36,14 +41,18 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   app.set_version_flag("--version", std::string("jamode ") + version);
   app.require_subcommand(0, 1);
 
-  cli::Context context{joined_command_line(argc, argv), out, err};
-  cli::add_generate_command(app, context);
-  cli::add_info_command(app, context);
-  cli::add_draw_command(app, context);
-  cli::add_relax_command(app, context);
-  cli::add_analyze_command(app, context);
-  cli::add_compare_command(app, context);
-  cli::add_nullspace_command(app, context);
+  cli::Context context{joined_command_line(argc, argv), out, err, distributor};
+  // A process that is not the writer must not run a command that reads or
+  // writes files: it knows only --protocol, and computes.
+  if (!distributor || distributor->is_writer()) {
+    cli::add_generate_command(app, context);
+    cli::add_info_command(app, context);
+    cli::add_draw_command(app, context);
+    cli::add_relax_command(app, context);
+    cli::add_analyze_command(app, context);
+    cli::add_compare_command(app, context);
+    cli::add_nullspace_command(app, context);
+  }
   cli::add_protocol_options(app, context);
 
   // Commands run inside parse() (CLI11 callbacks); their jamode errors pass

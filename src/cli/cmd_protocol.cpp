@@ -4,6 +4,10 @@
 // packing finishes; rerunning the same command resumes, skipping the packings
 // already in the file. Packings are independent (a seed each, or a source
 // packing each) and run on --jobs threads with the same results as one.
+// Under jamode-mpi (Context::distributor) they are spread over MPI ranks:
+// rank 0 alone reads the input, checks and writes the output and hands out
+// tasks; every rank computes them on --jobs threads and sends rank 0 the
+// record, which it writes as it arrives (protocols/ensemble.hpp).
 #include <unistd.h>
 
 #include <atomic>
@@ -25,6 +29,7 @@
 #include "jamode/core/error.hpp"
 #include "jamode/io/atomic_file.hpp"
 #include "jamode/io/packing_file.hpp"
+#include "jamode/io/record_bytes.hpp"
 #include "jamode/protocols/compression.hpp"
 #include "jamode/protocols/ensemble.hpp"
 #include "jamode/protocols/rejam.hpp"
@@ -348,9 +353,94 @@ void print_summary(const std::string& path, const ModelParams& model, std::ostre
         << "\n";
 }
 
+/// What the writer needs of a finished packing besides its Task: the record
+/// (to_record, made where the packing was computed) and the U/N printed on its
+/// line. This is what crosses between processes under MPI.
+struct Finished {
+  PackingRecord record;
+  double energy_per_disk = 0.0;
+};
+
+// ---- bytes of tasks and results (jamode-mpi; io/record_bytes.hpp) ----------
+
+std::string task_bytes(const Task& t) {
+  ByteWriter w;
+  w.str(t.id);
+  w.u64(t.seed);
+  w.u8(t.source ? 1 : 0);
+  if (t.source) w.record(*t.source);
+  return w.take();
+}
+
+/// A Task read back, owning its source record.
+struct ReceivedTask {
+  Task task;
+  PackingRecord source;
+  explicit ReceivedTask(const std::string& bytes) {
+    ByteReader in(bytes);
+    task.id = in.str();
+    task.seed = in.u64();
+    if (in.u8()) {
+      source = in.record();
+      task.source = &source;
+    }
+    in.expect_end();
+  }
+  ReceivedTask(const ReceivedTask&) = delete;
+  ReceivedTask& operator=(const ReceivedTask&) = delete;
+};
+
+std::string finished_bytes(const Finished& f) {
+  ByteWriter w;
+  w.record(f.record);
+  w.f64(f.energy_per_disk);
+  return w.take();
+}
+
+Finished finished_from_bytes(const std::string& bytes) {
+  ByteReader in(bytes);
+  Finished f;
+  f.record = in.record();
+  f.energy_per_disk = in.f64();
+  in.expect_end();
+  return f;
+}
+
 void run_protocol(ProtocolArgs& a, Context& ctx) {
   validate(a);
   const Relaxer relaxer = Relaxer::for_backend(a.backend, a.minimizer, a.model);
+  const ShearOptions shear = shear_options(a);
+
+  // One packing from its Task alone: the same on every thread and process.
+  auto run_one = [&](const Task& t) -> ProtocolResult {
+    if (a.protocol == "A") return protocol_a(t.source->packing, relaxer, a.jamming);
+    if (a.protocol == "B") return protocol_b(t.source->packing, a.b, relaxer, a.jamming);
+    if (a.protocol == "compress") {
+      CompressionOptions c = a.compression;
+      c.start.seed = t.seed;
+      return compression_jam(c, relaxer, a.jamming);
+    }
+    ShearOptions s = shear;
+    s.compression.start.seed = t.seed;
+    return shear_jam(s, relaxer, a.jamming);
+  };
+  auto finish = [&](const Task& t, const ProtocolResult& r) {
+    return Finished{to_record(r, t.id, t.seed, a.backend.name), r.energy_per_disk};
+  };
+  // Under MPI: task bytes in, result bytes out, a task's exception becoming a
+  // failed result as in run_tasks.
+  auto compute_bytes = [&](const std::string& bytes) {
+    const ReceivedTask received(bytes);
+    const Task& t = received.task;
+    return finished_bytes(finish(t, run_guarded([&] { return run_one(t); })));
+  };
+
+  // A process of an MPI ensemble other than the writer only computes what the
+  // writer hands it: it reads no input and writes nothing.
+  if (ctx.distributor && !ctx.distributor->is_writer()) {
+    ctx.distributor->serve(a.jobs, compute_bytes);
+    return;
+  }
 
   // Every input is read and checked before any output exists.
   std::vector<PackingRecord> inputs;
@@ -420,29 +510,13 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     ctx.out << a.out << ": resuming, " << tasks.size() - todo.size() << " of " << tasks.size()
             << " packings already done\n";
 
-  const ShearOptions shear = shear_options(a);
-
-  auto task = [&](std::size_t k) -> ProtocolResult {
-    const Task& t = todo[k];
-    if (a.protocol == "A") return protocol_a(t.source->packing, relaxer, a.jamming);
-    if (a.protocol == "B") return protocol_b(t.source->packing, a.b, relaxer, a.jamming);
-    if (a.protocol == "compress") {
-      CompressionOptions c = a.compression;
-      c.start.seed = t.seed;
-      return compression_jam(c, relaxer, a.jamming);
-    }
-    ShearOptions s = shear;
-    s.compression.start.seed = t.seed;
-    return shear_jam(s, relaxer, a.jamming);
-  };
-
   Progress progress(ctx.err, !a.quiet && isatty(fileno(stderr)), todo.size());
   std::size_t n_done = 0, n_jammed = 0;
-  auto sink = [&](std::size_t k, ProtocolResult& r) {
-    const Task& t = todo[k];
-    PackingRecord rec = to_record(r, t.id, t.seed, a.backend.name);
+  // Writes and reports one finished packing; on the writer only, one at a time.
+  auto sink = [&](const Task& t, Finished& f) {
+    PackingRecord& rec = f.record;
     if (t.source) rec.labels["source_id"] = t.source->id;
-    if (r.status == ProtocolStatus::failed && r.packing.size() == 0) {
+    if (rec.status == to_string(ProtocolStatus::failed) && rec.packing.size() == 0) {
       // A run that failed before it had a packing (an exception): record the
       // start so that the failure and its reason are kept.
       rec.packing = t.source ? t.source->packing : generate_packing([&] {
@@ -465,20 +539,41 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
       return;
     }
     progress.finish();
+    // Counts are stored as doubles; they are integers far below 2^53.
+    auto count = [&](const char* name) { return static_cast<std::int64_t>(rec.scalars.at(name)); };
+    const double phi_J = rec.scalars.at("phi_J"), gamma_J = rec.scalars.at("gamma_J");
     ctx.out << "packing " << t.id << ": " << rec.protocol << " " << rec.status << " ("
-            << r.reason << ")" << std::setprecision(10);
-    if (std::isfinite(r.phi_J)) ctx.out << ", phi_J " << r.phi_J;
-    if (std::isfinite(r.gamma_J) && a.protocol == "shear") ctx.out << ", gamma_J " << r.gamma_J;
-    ctx.out << std::setprecision(4) << ", U/N " << r.energy_per_disk << ", "
-            << r.counts.minimizations << " minimizations, " << r.stats.rhs_evals << " RHS, "
-            << r.wall_seconds << " s\n"
+            << rec.labels.at("reason") << ")" << std::setprecision(10);
+    if (std::isfinite(phi_J)) ctx.out << ", phi_J " << phi_J;
+    if (std::isfinite(gamma_J) && a.protocol == "shear") ctx.out << ", gamma_J " << gamma_J;
+    ctx.out << std::setprecision(4) << ", U/N " << f.energy_per_disk << ", "
+            << count("minimizations") << " minimizations, " << count("solver_rhs_evals")
+            << " RHS, " << rec.scalars.at("wall_seconds") << " s\n"
             << std::flush;
     progress.update(n_done, n_jammed);
   };
   progress.update(0, 0);
-  run_tasks(todo.size(), a.jobs, task, sink);
+  if (ctx.distributor) {
+    ctx.distributor->run(
+        todo.size(), a.jobs, [&](std::size_t k) { return task_bytes(todo[k]); }, compute_bytes,
+        [&](std::size_t k, const std::string& bytes) {
+          Finished f = finished_from_bytes(bytes);
+          if (f.record.id != todo[k].id)
+            throw Error("the result for packing " + todo[k].id + " came back as packing " +
+                        f.record.id);
+          sink(todo[k], f);
+        });
+  } else {
+    run_tasks(
+        todo.size(), a.jobs, [&](std::size_t k) { return run_one(todo[k]); },
+        [&](std::size_t k, ProtocolResult& r) {
+          Finished f = finish(todo[k], r);
+          sink(todo[k], f);
+        });
+  }
   progress.finish();
   writer.commit();
+  if (ctx.distributor && !a.quiet) ctx.out << ctx.distributor->report() << "\n";
   if (!a.quiet) print_summary(a.out, a.model, ctx.out);
 }
 
@@ -632,7 +727,9 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->group(g);
   app.add_flag("--overwrite", a->overwrite, "replace the output file instead of resuming")
       ->group(g);
-  app.add_option("--jobs", a->jobs, "threads (one packing each; same results as 1)")
+  app.add_option("--jobs", a->jobs,
+                 "threads (one packing each; same results as 1); under jamode-mpi, threads "
+                 "on every rank")
       ->capture_default_str()
       ->group(g);
   app.add_flag("--quiet", a->quiet, "print nothing but errors")->group(g);

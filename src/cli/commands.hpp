@@ -9,6 +9,7 @@
 #include "jamode/integrate/hybrid_integrator.hpp"
 #include "jamode/integrate/integrator.hpp"
 #include "jamode/io/packing_file.hpp"
+#include "jamode/protocols/ensemble.hpp"
 
 namespace jamode::cli {
 
@@ -17,6 +18,9 @@ struct Context {
   std::string command_line;  ///< argv joined, stored in output files
   std::ostream& out;
   std::ostream& err;
+  /// Spreads a --protocol ensemble over processes (jamode-mpi); null: threads
+  /// of this process only.
+  TaskDistributor* distributor = nullptr;
 };
 
 void add_generate_command(CLI::App& app, Context& context);

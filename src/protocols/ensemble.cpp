@@ -10,6 +10,17 @@
 
 namespace jamode {
 
+ProtocolResult run_guarded(const std::function<ProtocolResult()>& task) {
+  try {
+    return task();
+  } catch (const std::exception& e) {
+    ProtocolResult r;
+    r.status = ProtocolStatus::failed;
+    r.reason = e.what();
+    return r;
+  }
+}
+
 void run_tasks(std::size_t n_tasks, int jobs,
                const std::function<ProtocolResult(std::size_t)>& task,
                const std::function<void(std::size_t, ProtocolResult&)>& sink) {
@@ -24,14 +35,7 @@ void run_tasks(std::size_t n_tasks, int jobs,
       if (stop.load()) return;
       const std::size_t k = next.fetch_add(1);
       if (k >= n_tasks) return;
-      ProtocolResult r;
-      try {
-        r = task(k);
-      } catch (const std::exception& e) {
-        r = ProtocolResult{};
-        r.status = ProtocolStatus::failed;
-        r.reason = e.what();
-      }
+      ProtocolResult r = run_guarded([&] { return task(k); });
       std::lock_guard<std::mutex> lock(sink_mutex);
       if (stop.load()) return;
       try {

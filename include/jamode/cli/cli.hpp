@@ -13,6 +13,16 @@
 
 namespace jamode {
 
+class TaskDistributor;
+
 int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+/// The same command line with its --protocol ensemble spread over processes
+/// by `distributor` (jamode-mpi). On a process that is not the writer only
+/// --protocol is known: any other command is left to the writer (it returns
+/// 2 here, silently if `err` is discarded), and --protocol computes the tasks
+/// the writer sends.
+int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+            TaskDistributor* distributor);
 
 }  // namespace jamode
