@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -315,8 +316,33 @@ struct Mean {
   double value() const { return n ? sum / n : std::numeric_limits<double>::quiet_NaN(); }
 };
 
-/// Prints counts by status and the means over the jammed packings of the
-/// whole file (resumed packings included).
+/// The kind of a failure, from its recorded reason: the text before the
+/// first ':' (the minimizer's status, "wall_cap", "solver_error", ..., or the
+/// protocol phase, "shear unjamming"), else the reason with its numbers
+/// replaced by '#', so that failures of one kind count together.
+std::string failure_kind(const std::string& reason) {
+  if (reason.empty()) return "(no reason recorded)";
+  const std::size_t colon = reason.find(':');
+  if (colon != std::string::npos && colon > 0 && colon <= 40) return reason.substr(0, colon);
+  std::string kind;
+  bool in_number = false;
+  for (std::size_t k = 0; k < reason.size() && kind.size() < 60; ++k) {
+    const char c = reason[k];
+    const bool digit = std::isdigit(static_cast<unsigned char>(c)) != 0;
+    const bool number_part = digit || (in_number && (c == '.' || c == 'e' || c == '-' || c == '+'));
+    if (number_part) {
+      if (!in_number) kind += '#';
+      in_number = true;
+    } else {
+      in_number = false;
+      kind += c;
+    }
+  }
+  return kind;
+}
+
+/// Prints counts by status (failures also by kind of reason) and the means
+/// over the jammed packings of the whole file (resumed packings included).
 void print_summary(const std::string& path, const ModelParams& model, std::ostream& out) {
   const std::vector<PackingRecord> records = read_packings(path);
   std::map<std::string, int> by_status;
@@ -342,6 +368,17 @@ void print_summary(const std::string& path, const ModelParams& model, std::ostre
   out << path << ": " << records.size() << " packings:";
   for (const auto& [status, n] : by_status) out << " " << n << " " << status << ";";
   out << "\n";
+  std::map<std::string, int> failed_by_reason;
+  for (const PackingRecord& r : records)
+    if (r.status == "failed") {
+      auto it = r.labels.find("reason");
+      ++failed_by_reason[failure_kind(it == r.labels.end() ? std::string() : it->second)];
+    }
+  if (!failed_by_reason.empty()) {
+    out << "failed by reason:";
+    for (const auto& [kind, n] : failed_by_reason) out << " " << n << " " << kind << ";";
+    out << "\n";
+  }
   out << std::setprecision(6) << "jammed: " << jammed << "/" << records.size()
       << " (fraction " << (records.empty() ? 0.0 : double(jammed) / static_cast<double>(records.size())) << ")";
   if (jammed)

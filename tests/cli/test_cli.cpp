@@ -27,6 +27,7 @@
 
 using namespace jamode;
 using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
 
 namespace {
 
@@ -289,6 +290,26 @@ TEST_CASE("protocol compress writes one record per seed with its status and stat
   CHECK(ra.code == 2);
   CHECK_THAT(ra.err, Contains("no shear-jammed packing"));
   CHECK_FALSE(exists(test::temp_path("cli_a.h5")));
+}
+
+TEST_CASE("failed minimizations are recorded - the ensemble goes on and the summary counts them by reason",
+          "[cli][protocol]") {
+  // A step cap of 5 fails every packing at its first minimization with
+  // contacts; the run itself succeeds and keeps every failure as a record.
+  const std::string out = test::temp_path("cli_failures.h5");
+  const Run r = jamode_cli({"--protocol", "compress", "--N", "16", "--count", "3", "--max-steps",
+                            "5", "--out", out});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const auto records = records_of(out);
+  REQUIRE(records.size() == 3);
+  for (const auto& [id, rec] : records) {
+    INFO(id);
+    CHECK(rec.status == "failed");
+    CHECK_THAT(rec.labels.at("reason"), StartsWith("step_cap: step cap of 5 reached"));
+  }
+  CHECK_THAT(r.out, Contains("3 packings: 3 failed;"));
+  CHECK_THAT(r.out, Contains("failed by reason: 3 step_cap;"));
 }
 
 TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cli][protocol]") {
