@@ -10,7 +10,9 @@ non-rattlers carrying f_n > R <f_n> (R = 1e-4, as `jamode compare`). Prints
 the contacts lost (in the source, not in the rejammed packing) and gained,
 with what they carried in the packing they were in: f_n / <f_n>, whether
 the contact was sliding (on its Coulomb cone) and its mobility
-Kt |xi| / (mu f_n); and how often |Sigma_hat_xy| grew. With --pairs, one line
+Kt |xi| / (mu f_n); how often |Sigma_hat_xy| grew; and the recorded Delta r
+against the rms stretch of the source's contacts, sqrt(<xi^2>): the
+displacement that rebuilding zeroed stretches takes. With --pairs, one line
 per pair. Bad or missing input: a message and exit code 2.
 """
 import argparse
@@ -48,11 +50,13 @@ def load(path, resolution):
             except KeyError as e:
                 raise InputError(f"{path}: packing {key} lacks a dataset ({e})")
             mean_fn = float(a.get("mean_fn", 0.0))
+            xi = g["contacts/xi"][()] if "contacts/xi" in g else np.zeros(0)
+            rms_xi = float(np.sqrt(np.mean(xi * xi))) if len(xi) else float("nan")
             network = {}
             for (i, j), f_n, s, m in zip(pairs, fn, sliding, mobility):
                 if mean_fn > 0 and not rattler[i] and not rattler[j] and f_n > resolution * mean_fn:
                     network[(int(i), int(j))] = (float(f_n) / mean_fn, int(s), float(m))
-            out[key] = dict(attrs=a, network=network)
+            out[key] = dict(attrs=a, network=network, rms_xi=rms_xi)
         return out
 
 
@@ -68,7 +72,8 @@ def main():
     sources = load(args.source, args.resolution)
     rejammed = load(args.rejammed, args.resolution)
     compared = same = grew = 0
-    lost, gained, all_source = [], [], []
+    lost, gained, all_source, all_rejammed = [], [], [], []
+    ratios = []
     for key, b in sorted(rejammed.items()):
         src = b["attrs"].get("source_id")
         a = sources.get(src)
@@ -82,8 +87,12 @@ def main():
         lost += my_lost
         gained += my_gained
         all_source += list(na.values())
+        all_rejammed += list(nb.values())
         s_a, s_b = float(a["attrs"]["sigma_hat_xy"]), float(b["attrs"]["sigma_hat_xy"])
         grew += abs(s_b) > abs(s_a)
+        dr = float(b["attrs"].get("delta_r", np.nan))
+        if np.isfinite(dr) and a["rms_xi"] > 0:
+            ratios.append((dr, a["rms_xi"]))
         if args.pairs:
             print(f"{key} (source {src}): contacts {len(na)} -> {len(nb)}; lost f_n/<f_n> "
                   f"[{' '.join(f'{c[0]:.2g}' for c in sorted(my_lost))}] gained "
@@ -108,7 +117,16 @@ def main():
     print(f"  contacts lost   {describe(lost)}")
     print(f"  contacts gained {describe(gained)}")
     print(f"  every source contact {describe(all_source)}")
+    print(f"  every rejammed contact {describe(all_rejammed)}")
     print(f"  |Sigma_hat_xy| grew in {grew} of {compared} pairs ({grew / compared:.0%})")
+    if ratios:
+        dr = np.array([r[0] for r in ratios])
+        xi = np.array([r[1] for r in ratios])
+        q = dr / xi
+        print(f"  Delta r median {np.median(dr):.3g} (min {dr.min():.3g}, max {dr.max():.3g}); "
+              f"{int(np.sum(dr < 1e-10))} pairs below 1e-10; source rms xi median "
+              f"{np.median(xi):.3g}; Delta r / rms xi median {np.median(q):.3g} "
+              f"(min {q.min():.3g}, max {q.max():.3g})")
 
 
 if __name__ == "__main__":
