@@ -354,10 +354,12 @@ void print_summary(const std::string& path, const ModelParams& model, std::ostre
       auto it = r.scalars.find(name);
       return it == r.scalars.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
     };
+    if (r.status != "jammed_certified" && r.status != "jammed_uncertified") continue;
+    // A and B: the comparison counts over the rejammed packings only, as
+    // the paper's Table 1 (and `jamode compare`) count the unjammed apart.
     same.add(scalar("same_network"));
     dr.add(scalar("delta_r"));
     dsxy.add(scalar("delta_sigma_hat_xy"));
-    if (r.status != "jammed_certified" && r.status != "jammed_uncertified") continue;
     ++jammed;
     const Measurements m = measure(r.packing, model);
     phi_j.add(scalar("phi_J"));
@@ -386,7 +388,7 @@ void print_summary(const std::string& path, const ModelParams& model, std::ostre
         << ", z " << z.value() << ", Sigma_hat_xy " << sxy.value();
   out << "\n";
   if (same.n)
-    out << "versus the source: same contact network " << same.sum << "/" << same.n
+    out << "rejammed versus the source: same contact network " << same.sum << "/" << same.n
         << ", mean Delta r " << dr.value() << ", mean Delta Sigma_hat_xy " << dsxy.value()
         << "\n";
 }
