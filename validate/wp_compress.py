@@ -3,6 +3,7 @@
 
 Usage: /usr/bin/python3 validate/wp_compress.py JAMODE OUT_DIR [--quick]
                         [--N 16] [--seed 1] [--mu 0.1] [--timeout 900]
+       /usr/bin/python3 validate/wp_compress.py --replot OUT_DIR/wp_compress_runs.csv OUT_DIR
 
 Runs `JAMODE --protocol compress` on one seed (N = 16, mu = 0.1, SPEC's
 protocol: RSA at phi0 = 0.3, dphi = 1e-4 with bisection, U_tol = 1e-16, the
@@ -23,9 +24,11 @@ box shrank. Settings:
 Every minimization is capped at --max-wall 20 s and each run at --timeout
 seconds; a run that fails (a cap, a solver error, the timeout) is recorded
 with its status and reason, never dropped. Prints one line per run as it
-finishes, and writes OUT_DIR/wp_compress.csv (one row per run) and
-OUT_DIR/wp_compress.png (each error against wall time and against force
-evaluations, one curve per method) with the plotted numbers beside it.
+finishes, and writes OUT_DIR/wp_compress_runs.csv (one row per run, the
+reference first) and OUT_DIR/wp_compress.png (each error against wall time
+and against force evaluations, one curve per method) with the plotted
+numbers beside it (wp_compress.csv). --replot redraws the figure from a runs
+CSV without running anything.
 --quick runs N = 16 with the tolerances 1e-8 and 1e-12 of erk-bdf and
 arkode-erk, euler dt 0.1, fire, and verlet dt 0.05, against an erk-bdf
 atol 1e-12 reference: a smoke version for CI (a few minutes).
@@ -37,6 +40,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -167,7 +171,8 @@ def plot(rows, out_dir, title):
                                 xytext=(3, 2), fontsize=6, color=colour)
         for r in mine:
             if r not in ok:
-                notes.append(f"FAILED {method} {r['setting']}: {r['status']} ({r['reason'][:80]})")
+                reason = textwrap.shorten(r["reason"], width=110, placeholder=" ...")
+                notes.append(f"FAILED {method} {r['setting']}: {r['status']} ({reason})")
             plotted.append({k: r.get(k, "") for k in FIELDS})
     for row_ax, (_, ylabel) in zip(axes, ERRORS):
         row_ax[0].set_ylabel(ylabel)
@@ -189,7 +194,38 @@ def plot(rows, out_dir, title):
     save_figure(fig, out_dir, "wp_compress", plotted)
 
 
+def title_of(n, mu, seed, ref_row, ref_setting):
+    return (f"wp_compress: compression jamming, N = {n}, mu = {mu}, seed {seed}; reference "
+            f"{ref_setting} (phi_J {ref_row['phi_J']:.8f}, {ref_row['wall_s']:.0f} s)")
+
+
+def replot(csv_path, out_dir):
+    try:
+        with open(csv_path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise InputError(f"{csv_path}: {e.strerror}")
+    if not rows or any(c not in rows[0] for c in FIELDS) or rows[0]["method"] != "reference":
+        raise InputError(f"{csv_path}: not a wp_compress runs CSV (reference row first)")
+    numeric = set(FIELDS) - {"method", "setting", "status", "reason"}
+    for r in rows:
+        for k in numeric:
+            try:
+                r[k] = float(r[k])
+            except ValueError:
+                r[k] = math.nan
+    ref = rows[0]
+    make_output_dir(out_dir)
+    meta = ref["reason"].split(";") if ref["reason"] else []
+    info = dict(kv.split("=", 1) for kv in meta if "=" in kv)
+    plot(rows[1:], out_dir, title_of(info.get("N", "?"), info.get("mu", "?"),
+                                     info.get("seed", "?"), ref, ref["setting"]))
+
+
 def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--replot":
+        replot(sys.argv[2], sys.argv[3])
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("jamode")
     ap.add_argument("out_dir")
@@ -208,7 +244,8 @@ def main():
     if ref is None or ref_row["status"] != "jammed_certified":
         raise InputError(f"the reference run failed: {ref_row['status']} ({ref_row['reason']})")
     ref_row.update(method="reference", setting=f"erk-bdf atol={ref_atol}", d_phi_J=0.0,
-                   d_sigma_hat_xy=0.0, d_z=0.0, delta_r=0.0, same_network=1)
+                   d_sigma_hat_xy=0.0, d_z=0.0, delta_r=0.0, same_network=1,
+                   reason=f"N={args.N};mu={args.mu};seed={args.seed}")
     rows = [ref_row]
     print(f"reference erk-bdf atol {ref_atol}: phi_J {ref_row['phi_J']:.10f}, Sigma_hat_xy "
           f"{ref_row['sigma_hat_xy']:.6g}, z {ref_row['z']:.4g}, {ref_row['rhs']:.0f} RHS, "
@@ -231,15 +268,13 @@ def main():
               f"  {fmt(row.get('rhs', math.nan))} RHS  {fmt(row.get('wall_s', math.nan))} s"
               + (f"  ({row['reason']})" if row["status"] != "jammed_certified" else ""),
               flush=True)
-    with open(os.path.join(args.out_dir, "wp_compress.csv"), "w", newline="") as f:
+    with open(os.path.join(args.out_dir, "wp_compress_runs.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
         for r in rows:
             w.writerow({k: fmt(r.get(k, "")) for k in FIELDS})
     plot([r for r in rows if r["method"] != "reference"], args.out_dir,
-         f"wp_compress: compression jamming, N = {args.N}, mu = {args.mu}, seed {args.seed}; "
-         f"reference erk-bdf atol {ref_atol} (phi_J {ref_row['phi_J']:.8f}, "
-         f"{ref_row['wall_s']:.0f} s)")
+         title_of(args.N, args.mu, args.seed, ref_row, f"erk-bdf atol={ref_atol}"))
 
 
 if __name__ == "__main__":
