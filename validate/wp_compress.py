@@ -31,7 +31,8 @@ numbers beside it (wp_compress.csv). --replot redraws the figure from a runs
 CSV without running anything.
 --quick runs N = 16 with the tolerances 1e-8 and 1e-12 of erk-bdf and
 arkode-erk, euler dt 0.1, fire, and verlet dt 0.05, against an erk-bdf
-atol 1e-12 reference: a smoke version for CI (a few minutes).
+atol 1e-12 reference: a shorter version (about 5 minutes on an idle core;
+too long for the default test suite, so not registered with ctest).
 """
 import argparse
 import csv
