@@ -376,6 +376,12 @@ double ArkodeIntegrator::current_step() const {
   return h;
 }
 
+double ArkodeIntegrator::last_step() const {
+  sunrealtype h = 0;
+  if (h_->mem) STEP(GetLastStep, h_->mem, &h);
+  return h;
+}
+
 SolverStats ArkodeIntegrator::stats() const {
   SolverStats s = accumulated_;
   if (h_->mem) {

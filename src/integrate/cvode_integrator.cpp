@@ -225,6 +225,8 @@ void CvodeIntegrator::initialize(DiskSystem& system, double t0) {
   wall_ = 0.0;
   system_ = &system;
   t_ = t0;
+  last_order_ = 0;
+  last_step_ = 0.0;
   h_->clear();
   create();
   if (options_.initial_step > 0)
@@ -240,6 +242,9 @@ AdvanceResult CvodeIntegrator::advance(double t_limit) {
   const int flag = CVode(h_->mem, t_limit, h_->y, &tret, CV_ONE_STEP);
   if (flag < 0) fail(flag, "CVode");
   t_ = tret;
+  // Read now: a restart after an event below re-initialises CVODE.
+  CVodeGetLastOrder(h_->mem, &last_order_);
+  CVodeGetLastStep(h_->mem, &last_step_);
   if (!options_.sundials_roots) {
     const auto dense = [this](double t) {
       check(CVodeGetDky(h_->mem, t, 0, h_->dense), "CVodeGetDky");
@@ -279,6 +284,7 @@ double CvodeIntegrator::current_step() const {
   if (h_->mem) CVodeGetCurrentStep(h_->mem, &h);
   return h;
 }
+
 
 SolverStats CvodeIntegrator::stats() const {
   SolverStats s = accumulated_;

@@ -62,6 +62,11 @@ class ArkodeIntegrator final : public Integrator {
   SolverStats stats() const override;
   /// The step size the solver would try next (0 before initialize()).
   double current_step() const;
+  /// The length of the last internal step (ARKStepGetLastStep), also when an
+  /// event or t_limit cut the step that advance() returned; 0 before the
+  /// first step. For diagnostics such as validate/failure_atlas's grazing
+  /// contacts, which a step longer than the contact misses.
+  double last_step() const;
 
   /// Used by the C callbacks.
   struct Callbacks;

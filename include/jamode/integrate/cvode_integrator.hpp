@@ -57,6 +57,13 @@ class CvodeIntegrator final : public Integrator {
   SolverStats stats() const override;
   /// The step size the solver would try next (0 before initialize()).
   double current_step() const;
+  /// The BDF order (CVodeGetLastOrder) and the length (CVodeGetLastStep) of
+  /// the last internal step, read right after it: after an event, those of
+  /// the step that crossed it (the restart that follows takes no step). For
+  /// step-by-step diagnostics such as validate/failure_atlas's order-cycling
+  /// study. Both are 0 before the first step.
+  int last_order() const { return last_order_; }
+  double last_step() const { return last_step_; }
 
   struct Callbacks;
 
@@ -75,6 +82,8 @@ class CvodeIntegrator final : public Integrator {
   struct Handles;
   std::unique_ptr<Handles> h_;
   double t_ = 0.0;
+  int last_order_ = 0;
+  double last_step_ = 0.0;
   std::vector<int> rootsfound_;
   EventLocator locator_;
   std::exception_ptr pending_;
