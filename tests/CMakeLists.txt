@@ -23,3 +23,12 @@ if(TARGET wp_events)
   add_test(NAME validate.wp_events_quick COMMAND wp_events --quick)
   set_tests_properties(validate.wp_events_quick PROPERTIES TIMEOUT 30 LABELS validate)
 endif()
+
+# The same for the failure and stability atlas (validate/failure_atlas.cpp):
+# its quick run must exit 0, which it does only if the claims it checks on
+# the way (Verlet diverges above its computed limit and converges below it,
+# erk-bdf reaches the strict rule where ERK stalls, ...) held.
+if(TARGET failure_atlas)
+  add_test(NAME validate.failure_atlas_quick COMMAND failure_atlas --quick)
+  set_tests_properties(validate.failure_atlas_quick PROPERTIES TIMEOUT 60 LABELS validate)
+endif()
