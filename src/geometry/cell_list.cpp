@@ -27,7 +27,13 @@ void CellList::pairs_within(const Box& box, const std::vector<Vec2>& positions, 
   }
   const auto n_disks = static_cast<std::int32_t>(positions.size());
   const double cutoff2 = cutoff * cutoff;
-  const int n = static_cast<int>(std::floor(box.L / cutoff));
+  // Cells wider than the cutoff are still correct (each holds more disks),
+  // so their number is capped at about four per disk: a dilute box (16 disks
+  // with L = 1e5) asked for 5e9 cells, a 20 GB allocation, and L / cutoff
+  // beyond INT_MAX made the conversion to int undefined.
+  const double per_side = std::floor(box.L / cutoff);
+  const double cap = std::max(3.0, std::ceil(2.0 * std::sqrt(static_cast<double>(n_disks))));
+  const int n = static_cast<int>(std::min(per_side, cap));
 
   if (n < 3) {
     for (std::int32_t i = 0; i < n_disks; ++i)

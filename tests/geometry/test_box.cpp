@@ -174,3 +174,25 @@ TEST_CASE("cell list refuses a box too small for a unique image", "[geometry]") 
   CHECK_THROWS_WITH(cells.pairs_within(box, r, 1.6),
                     Catch::Contains("not larger than twice the neighbour cutoff"));
 }
+
+TEST_CASE("cell list in a dilute box - a few disks in a box of 1e5 or 1e12 cutoffs", "[geometry]") {
+  // One cell per cutoff would be 5e9 cells for L = 1e5 (a 20 GB allocation)
+  // and more than INT_MAX per side for L = 1e12 (an undefined conversion);
+  // the cell count is capped, and the pairs must still be exactly those
+  // within the cutoff, across the periodic boundary too.
+  const double L = GENERATE(1e5, 1e12);
+  const double gamma = GENERATE(0.0, 0.3);
+  Box box{L, gamma};
+  Random rng(11);
+  std::vector<Vec2> r;
+  for (int k = 0; k < 8; ++k)  // a cluster on the corner, wrapped into the box
+    r.push_back(box.wrap({rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5)}));
+  for (int k = 0; k < 8; ++k) r.push_back({rng.uniform() * L, rng.uniform() * L});
+  CellList cells;
+  const auto found = cells.pairs_within(box, r, 1.7);
+  std::set<std::pair<int, int>> got;
+  for (const auto& p : found) got.insert({p.i, p.j});
+  const auto expected = brute_force_pairs(box, r, 1.7);
+  CHECK(got == expected);
+  CHECK(expected.size() >= 4);  // the cluster really has pairs, some across the boundary
+}
