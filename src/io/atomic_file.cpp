@@ -17,9 +17,15 @@ namespace fs = std::filesystem;
 void check_output_path(const std::string& path, bool overwrite) {
   if (path.empty()) throw OutputError("output path is empty");
   std::error_code ec;
-  if (fs::exists(path, ec)) {
-    if (fs::is_directory(path, ec))
+  const fs::file_status status = fs::status(path, ec);
+  if (fs::exists(status)) {
+    if (fs::is_directory(status))
       throw OutputError("output path '" + path + "' is a directory");
+    // Never replaced, even with --overwrite: the rename of an atomic write
+    // would put a regular file in place of the device or pipe.
+    if (!fs::is_regular_file(status))
+      throw OutputError("output path '" + path +
+                        "' is not a regular file (a pipe, socket or device)");
     if (!overwrite)
       throw OutputError("output file '" + path +
                         "' already exists (pass --overwrite to replace it)");
@@ -28,7 +34,7 @@ void check_output_path(const std::string& path, bool overwrite) {
   if (folder.empty()) folder = ".";
   if (!fs::is_directory(folder, ec))
     throw OutputError("cannot write '" + path + "': folder '" + folder.string() +
-                      "' does not exist");
+                      (fs::exists(folder, ec) ? "' is not a directory" : "' does not exist"));
   if (::access(folder.c_str(), W_OK) != 0)
     throw OutputError("cannot write '" + path + "': folder '" + folder.string() +
                       "' is not writable");

@@ -53,6 +53,30 @@ PropertyList file_access_properties() {
   return fapl;
 }
 
+namespace {
+
+thread_local std::string t_refused_external_link;
+
+herr_t refuse_external_link(const char*, const char*, const char* file, const char* object,
+                            unsigned*, hid_t, void*) {
+  t_refused_external_link = std::string(file ? file : "") + ":" + (object ? object : "");
+  return -1;
+}
+
+}  // namespace
+
+PropertyList no_external_links(hid_t cls) {
+  PropertyList access(H5Pcreate(cls));
+  if (access && H5Pset_elink_cb(access.get(), refuse_external_link, nullptr) < 0) access.reset();
+  return access;
+}
+
+std::string take_refused_external_link() {
+  std::string link;
+  link.swap(t_refused_external_link);
+  return link;
+}
+
 std::optional<std::vector<hsize_t>> extent(hid_t space) {
   const int rank = H5Sget_simple_extent_ndims(space);
   if (rank < 0) return std::nullopt;
@@ -62,11 +86,12 @@ std::optional<std::vector<hsize_t>> extent(hid_t space) {
 }
 
 bool link_exists(hid_t location, const std::string& path) {
+  static const PropertyList access = no_external_links(H5P_LINK_ACCESS);
   std::size_t end = 0;
   while (end != std::string::npos) {
     end = path.find('/', end + 1);
     const std::string prefix = path.substr(0, end);
-    if (H5Lexists(location, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (H5Lexists(location, prefix.c_str(), access.get()) <= 0) return false;
   }
   return true;
 }

@@ -108,12 +108,24 @@ Datatype utf8_string_type(std::size_t size);
 /// and file locking that is skipped where the file system cannot lock.
 PropertyList file_access_properties();
 
+/// Access properties for groups and datasets (and links, H5P_LINK_ACCESS)
+/// that refuse to follow external links: opening a path that leads through
+/// one, even behind a soft link, fails instead of opening the file the link
+/// names (which could be anything, a pipe that never answers included).
+/// `cls` is H5P_GROUP_ACCESS, H5P_DATASET_ACCESS or H5P_LINK_ACCESS.
+PropertyList no_external_links(hid_t cls);
+
+/// The external link the last failed open refused to follow on this thread,
+/// as "file:object" ("" if none), and clears it.
+std::string take_refused_external_link();
+
 /// Current extent of a dataspace: {} for a scalar space, std::nullopt on failure.
 std::optional<std::vector<hsize_t>> extent(hid_t space);
 
 /// True if every component of the relative path `path` ("contacts/xi") exists
 /// as a link below `location`. Unlike a bare H5Lexists, a missing
-/// intermediate group gives false rather than an error.
+/// intermediate group gives false rather than an error. External links are
+/// not followed (an intermediate one gives false).
 bool link_exists(hid_t location, const std::string& path);
 
 /// Names of the links in a group, in increasing name order.

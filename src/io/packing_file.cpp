@@ -533,9 +533,14 @@ class Input {
     throw InputError(prefix() + field + ": " + problem);
   }
 
-  /// As fail(), with HDF5's reason for the failed call appended.
+  /// As fail(), with HDF5's reason for the failed call appended; an open
+  /// that failed because it met an external link says so instead.
   [[noreturn]] void fail_hdf5(const std::string& field, const std::string& problem) const {
     const std::string reason = h5::error_stack_text();
+    const std::string link = h5::take_refused_external_link();
+    if (!link.empty())
+      fail(field, "leads through an external link to " + link +
+                      ", which jamode does not follow (it reads only the file it is given)");
     fail(field, problem + (reason.empty() ? std::string() : " (HDF5: " + reason + ")"));
   }
 
@@ -550,6 +555,19 @@ std::string attribute_field(const std::string& name) { return "attribute " + quo
 std::string dataset_field(const std::string& name) { return "dataset " + quoted(name); }
 
 H5T_class_t type_class(hid_t type) { return type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS; }
+
+/// Access properties of every group and dataset jamode opens in a file:
+/// external links are not followed (hdf5_handle.hpp), so a file can never
+/// make jamode open another one.
+hid_t group_access() {
+  static const h5::PropertyList access = h5::no_external_links(H5P_GROUP_ACCESS);
+  return access.get();
+}
+
+hid_t dataset_access() {
+  static const h5::PropertyList access = h5::no_external_links(H5P_DATASET_ACCESS);
+  return access.get();
+}
 
 h5::Attribute open_attribute(const Input& in, hid_t object, const std::string& name) {
   const std::string field = attribute_field(name);
@@ -663,6 +681,38 @@ std::string integer_text(const IntegerValue& v) {
 
 constexpr hsize_t k_any = std::numeric_limits<hsize_t>::max();
 
+/// The data of a dataset must be in this file, and all of it there, before
+/// jamode allocates memory for it. HDF5 allocates a dataset's storage only
+/// when it is written, and reading unwritten elements gives fill values, so
+/// without this check a file of a few kilobytes declaring 2^31 - 1 diameters
+/// made jamode allocate and fill 16 GB (measured: `info` still running at
+/// 8.6 GB after 60 s). Data in external raw files or mapped from other files
+/// (virtual datasets) are refused outright: such a file could make jamode
+/// read anything, a pipe that never answers included. Compressed chunks
+/// cannot be checked against their uncompressed size; they must at least
+/// exist.
+void check_storage(const Input& in, hid_t dataset, hid_t type, const std::string& field,
+                   const std::vector<hsize_t>& dims) {
+  const h5::PropertyList create(H5Dget_create_plist(dataset));
+  const H5D_layout_t layout = create ? H5Pget_layout(create.get()) : H5D_LAYOUT_ERROR;
+  if (layout == H5D_LAYOUT_ERROR) in.fail_hdf5(field, "has an unreadable storage layout");
+  if (layout == H5D_VIRTUAL)
+    in.fail(field, "is a virtual dataset (its data are mapped from other files), which jamode "
+                   "does not read");
+  if (H5Pget_external_count(create.get()) != 0)
+    in.fail(field, "keeps its data in external raw files, which jamode does not read");
+  hsize_t count = 1;
+  for (hsize_t d : dims) count *= d;  // at most (2^31)^2: no overflow for rank <= 2
+  if (count == 0) return;
+  const hsize_t needed = count * H5Tget_size(type);
+  const hsize_t stored = H5Dget_storage_size(dataset);
+  const bool filtered = layout == H5D_CHUNKED && H5Pget_nfilters(create.get()) > 0;
+  if (filtered ? stored == 0 : stored < needed)
+    in.fail(field, "has shape " + shape_text(dims) + " but stores " + std::to_string(stored) +
+                       " of its " + std::to_string(needed) +
+                       " bytes (never written, or damaged)");
+}
+
 /// Opens a dataset and checks its type class and shape (k_any matches any
 /// length); returns it with its actual extent.
 std::pair<h5::Dataset, std::vector<hsize_t>> open_dataset(const Input& in, hid_t group,
@@ -671,7 +721,7 @@ std::pair<h5::Dataset, std::vector<hsize_t>> open_dataset(const Input& in, hid_t
                                                           const std::vector<hsize_t>& expected) {
   const std::string field = dataset_field(name);
   if (!h5::link_exists(group, name)) in.fail(field, "is missing");
-  h5::Dataset dataset(H5Dopen2(group, name.c_str(), H5P_DEFAULT));
+  h5::Dataset dataset(H5Dopen2(group, name.c_str(), dataset_access()));
   if (!dataset) in.fail_hdf5(field, "cannot be opened as a dataset");
   const h5::Datatype type(H5Dget_type(dataset.get()));
   const H5T_class_t cls = type_class(type.get());
@@ -697,6 +747,7 @@ std::pair<h5::Dataset, std::vector<hsize_t>> open_dataset(const Input& in, hid_t
   for (hsize_t d : *dims)
     if (d > static_cast<hsize_t>(std::numeric_limits<std::int32_t>::max()))
       in.fail(field, "has shape " + shape_text(*dims) + ", too large for a packing");
+  check_storage(in, dataset.get(), type.get(), field, *dims);
   return {std::move(dataset), *dims};
 }
 
@@ -830,6 +881,10 @@ h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDON
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status)) throw InputError(path + ": no such file");
   if (fs::is_directory(status)) throw InputError(path + ": is a directory, not a jamode file");
+  // A pipe or a device would make the signature check below wait for data
+  // that may never come (measured: `jamode info` on a named pipe hung).
+  if (!fs::is_regular_file(status))
+    throw InputError(path + ": is not a regular file (a pipe, socket or device), not a jamode file");
   const auto size = fs::file_size(path, ec);
   if (!ec && size == 0) throw InputError(path + ": is empty (0 bytes), not a jamode file");
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
@@ -867,7 +922,11 @@ h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDON
 FileHeader read_root(const std::string& path, hid_t file) {
   const Input in(path, "root group");
   const htri_t has_format = H5Aexists(file, "format");
-  if (has_format <= 0)
+  // An error is not an absence: a root object header that fails its checksum
+  // was reported as "not a jamode file" before.
+  if (has_format < 0)
+    in.fail_hdf5(attribute_field("format"), "cannot be looked up (damaged file?)");
+  if (has_format == 0)
     throw InputError(path + ": not a jamode file (root attribute 'format' is missing)");
   FileHeader header;
   header.format = read_string_attribute(in, file, "format");
@@ -885,7 +944,7 @@ FileHeader read_root(const std::string& path, hid_t file) {
 
   const Input top(path, "");
   if (!h5::link_exists(file, "parameters")) top.fail("group '/parameters'", "is missing");
-  const h5::Group parameters(H5Gopen2(file, "parameters", H5P_DEFAULT));
+  const h5::Group parameters(H5Gopen2(file, "parameters", group_access()));
   if (!parameters) top.fail_hdf5("group '/parameters'", "cannot be opened");
   const Input pin(path, "group '/parameters'");
   const auto names = h5::attribute_names(parameters.get());
@@ -953,10 +1012,10 @@ struct PackingWriter::Impl {
 
   void open_groups(const Input& in) {
     if (!h5::link_exists(file.get(), "packings")) in.fail("group '/packings'", "is missing");
-    packings = h5::Group(H5Gopen2(file.get(), "packings", H5P_DEFAULT));
+    packings = h5::Group(H5Gopen2(file.get(), "packings", group_access()));
     if (!packings) in.fail_hdf5("group '/packings'", "cannot be opened");
     if (!h5::link_exists(file.get(), "summary")) in.fail("dataset '/summary'", "is missing");
-    summary = h5::Dataset(H5Dopen2(file.get(), "summary", H5P_DEFAULT));
+    summary = h5::Dataset(H5Dopen2(file.get(), "summary", dataset_access()));
     if (!summary) in.fail_hdf5("dataset '/summary'", "cannot be opened");
     const h5::Datatype type(H5Dget_type(summary.get()));
     if (type_class(type.get()) != H5T_COMPOUND)
@@ -974,6 +1033,8 @@ PackingWriter::PackingWriter(const std::string& path, const FileHeader& header, 
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
   if (fs::is_directory(status)) throw OutputError(path + ": is a directory");
+  if (fs::exists(status) && !fs::is_regular_file(status))
+    throw OutputError(path + ": is not a regular file (a pipe, socket or device)");
 
   if (mode == WriteMode::atomic) {
     w.file_path = path + ".partial-" + std::to_string(static_cast<long>(getpid()));
@@ -1055,14 +1116,14 @@ std::vector<PackingRecord> read_packings(const std::string& path) {
   read_root(path, file.get());
   const Input in(path, "");
   if (!h5::link_exists(file.get(), "packings")) in.fail("group '/packings'", "is missing");
-  const h5::Group packings(H5Gopen2(file.get(), "packings", H5P_DEFAULT));
+  const h5::Group packings(H5Gopen2(file.get(), "packings", group_access()));
   if (!packings) in.fail_hdf5("group '/packings'", "cannot be opened");
   const auto names = h5::link_names(packings.get());
   if (!names) in.fail_hdf5("group '/packings'", "cannot be listed");
   std::vector<PackingRecord> records;
   records.reserve(names->size());
   for (const std::string& id : *names) {
-    const h5::Group group(H5Gopen2(packings.get(), id.c_str(), H5P_DEFAULT));
+    const h5::Group group(H5Gopen2(packings.get(), id.c_str(), group_access()));
     if (!group) Input(path, "packing " + quoted(id)).fail_hdf5("/packings/" + id, "is not a group");
     records.push_back(read_packing(path, group.get(), id));
   }

@@ -1,6 +1,8 @@
 #include "jamode/packing/packing.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "jamode/core/error.hpp"
@@ -57,9 +59,27 @@ void validate_packing(const Packing& p) {
   if (!(std::isfinite(p.box.L) && p.box.L > 0)) invalid("box side L must be finite and > 0");
   if (!std::isfinite(p.box.gamma)) invalid("shear strain gamma is not finite");
   if (!(std::isfinite(p.mu) && p.mu >= 0)) invalid("mu must be finite and >= 0");
+  double smallest = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     if (!(std::isfinite(p.diameters[i]) && p.diameters[i] > 0))
       invalid("diameter " + std::to_string(i) + " is not finite and positive");
+    smallest = std::min(smallest, p.diameters[i]);
+  }
+  // Double precision holds a coordinate of size L to eps L and the image
+  // shift gamma L to eps |gamma| L. Beyond 2^32 smallest diameters that is
+  // more than a millionth of a diameter (jammed overlaps are 1e-8 diameters):
+  // the geometry is not resolved, and such a box (L = 1e300, or diameters of
+  // 1e-300, read from a damaged file) is refused rather than relaxed into
+  // nonsense. The bound is loose on purpose: no protocol comes near it.
+  const double span = std::max(p.box.L, std::fabs(p.box.gamma) * p.box.L);
+  if (!(span <= std::ldexp(smallest, 32))) {
+    std::ostringstream msg;
+    msg << "box side L = " << p.box.L << " with shear strain gamma = " << p.box.gamma
+        << " spans more than 2^32 smallest diameters (" << smallest
+        << "): double precision cannot resolve its contacts";
+    invalid(msg.str());
+  }
+  for (std::size_t i = 0; i < n; ++i) {
     const Vec2 r = p.positions[i];
     if (!(std::isfinite(r.x) && std::isfinite(r.y)))
       invalid("position " + std::to_string(i) + " is not finite");

@@ -51,7 +51,9 @@ double disk_area(const Packing& p);
 void sync_contacts(Packing& p);
 
 /// Checks internal consistency (sizes, finite values, wrapped positions,
-/// sorted unique contacts within range); throws InputError naming the problem.
+/// sorted unique contacts within range, a box L and image shift |gamma| L of
+/// at most 2^32 smallest diameters, beyond which double precision cannot
+/// resolve contacts); throws InputError naming the problem.
 void validate_packing(const Packing& p);
 
 }  // namespace jamode
