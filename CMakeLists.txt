@@ -8,10 +8,14 @@ option(JAMODE_SANITIZE "Build everything with AddressSanitizer and UndefinedBeha
 
 if(JAMODE_SANITIZE)
   # Every target, so that the tests, the CLI and the library agree; UBSan
-  # findings abort, so a test that triggers one fails.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+  # findings abort, so a test that triggers one fails. GCC's "undefined"
+  # leaves out float-cast-overflow (a double too large for its integer type),
+  # which hostile files can reach, so it is named (clang includes it anyway).
+  # scripts/sanitize.sh builds this and runs the suite.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow
+                      -fno-sanitize-recover=undefined,float-cast-overflow
                       -fno-omit-frame-pointer -g)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

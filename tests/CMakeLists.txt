@@ -12,8 +12,16 @@ target_compile_definitions(jamode_tests PRIVATE
 add_dependencies(jamode_tests jamode)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
-# [slow] tests are left to the validation commands.
-catch_discover_tests(jamode_tests TEST_SPEC "~[slow]")
+# [slow] tests are left to the validation commands. Under the sanitizers,
+# LeakSanitizer reads the suppressions of tests/lsan.supp (leaks inside
+# uninstrumented libraries, each explained there); the jamode processes the
+# CLI tests start inherit the setting.
+if(JAMODE_SANITIZE)
+  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]" PROPERTIES ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+else()
+  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]")
+endif()
 
 # Smoke test of a validation command (validate/wp_events.cpp): the quick run of
 # the two-disk event work-precision study must finish with exit code 0 within

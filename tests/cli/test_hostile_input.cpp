@@ -274,7 +274,9 @@ std::vector<Hostile> hostile_files(const std::string& good, const std::string& t
     const std::string p = path("random.h5");
     Random rng(7);
     std::vector<char> junk(4096);
-    for (auto& b : junk) b = static_cast<char>(rng.uniform() * 256);
+    // Through unsigned char: a double of 128 or more converted straight to
+    // (signed) char is undefined (UBSan float-cast-overflow found it here).
+    for (auto& b : junk) b = static_cast<char>(static_cast<unsigned char>(rng.uniform() * 256));
     write_bytes(p, junk);
     h.push_back({"4096 random bytes", p, "not an HDF5 file"});
   }
@@ -559,6 +561,9 @@ Child run_in_process(const std::vector<std::string>& args) {
   c.code = r.code;
   c.out = r.out;
   c.err = r.err;
+  // Every HDF5 object jamode opened on the way to the error was closed
+  // (LeakSanitizer cannot see an id left open: HDF5 frees it at exit).
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
   return c;
 }
 
