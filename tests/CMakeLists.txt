@@ -22,8 +22,16 @@ if(TARGET jamode-mpi)
   add_dependencies(jamode_tests jamode-mpi)
 endif()
 
-# [slow] tests are left to the validation commands.
-catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]")
+# [slow] tests are left to the validation commands. Under the sanitizers,
+# LeakSanitizer reads the suppressions of tests/lsan.supp (leaks inside
+# uninstrumented libraries, each explained there); the jamode processes the
+# CLI tests start inherit the setting.
+if(JAMODE_SANITIZE)
+  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]" PROPERTIES ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+else()
+  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]")
+endif()
 catch_discover_tests(jamode_tests TEST_SPEC "[mpi]~[slow]"
   PROPERTIES LABELS mpi TIMEOUT 300 SKIP_REGULAR_EXPRESSION "jamode-mpi.not.built")
 
