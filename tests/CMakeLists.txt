@@ -66,3 +66,24 @@ if(TARGET failure_atlas)
   add_test(NAME validate.failure_atlas_quick COMMAND failure_atlas --quick)
   set_tests_properties(validate.failure_atlas_quick PROPERTIES TIMEOUT 60 LABELS validate)
 endif()
+
+# Smoke runs of the two ensemble studies driven by Python (validate/
+# false_jamming.py, validate/nullspace_scaling.py): one N = 16 packing per
+# rule at a coarse dphi, through jamode, certification, `jamode nullspace`,
+# the tables and the figures. They need Debian's Python with numpy, h5py and
+# matplotlib (scripts/install-deps.sh), and are left out without it.
+if(EXISTS /usr/bin/python3)
+  foreach(study false_jamming nullspace_scaling)
+    # A fresh work directory each time, so the ensembles run rather than resume.
+    add_test(NAME validate.${study}_smoke_clean
+             COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke)
+    set_tests_properties(validate.${study}_smoke_clean PROPERTIES
+      FIXTURES_SETUP ${study}_smoke LABELS validate)
+    add_test(NAME validate.${study}_smoke
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/validate/${study}.py
+                     $<TARGET_FILE:jamode> ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/work
+                     ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/out --scale smoke)
+    set_tests_properties(validate.${study}_smoke PROPERTIES
+      TIMEOUT 120 LABELS validate FIXTURES_REQUIRED ${study}_smoke)
+  endforeach()
+endif()

@@ -1,0 +1,302 @@
+#!/usr/bin/python3
+"""False jamming: the paper's stopping rule against jamode's strict one.
+
+Usage: /usr/bin/python3 validate/false_jamming.py JAMODE WORK_DIR OUT_DIR
+                        [--scale smoke|quick|full] [--jobs J] [--report-only]
+
+For every (N, mu) of the scale, runs the compression protocol (SPEC 6.1:
+RSA at phi0 = 0.3, dphi = 1e-4 with bisection, U_tol = 1e-16) on the same
+seeds twice with the faithful default integrator: once under the strict
+rule (relative force and torque balance to 1e-6, SPEC 5) and once under the
+paper's (K_max < 1e-20). jamode certifies every packing a rule calls jammed
+by relaxing it further under a rule 100x stricter than the one that stopped
+it; a packing that loses more than 10% of U/N or changes its non-rattler
+contact network there is a false jam (SPEC 5). At N = 16, mu = 0.1 the full
+scale also runs velocity Verlet at the paper's settings (m = 1, dt = 0.05)
+with the paper's rule, the paper's own method.
+
+The ensembles are ordinary jamode runs in WORK_DIR (cj<N>_mu<mu>_<rule>.h5),
+so rerunning resumes them and --report-only analyses what is there. Writes
+to OUT_DIR:
+  false_jamming.csv  one row per ensemble: packings by status, the false-jam
+                     fraction with its 95% (Wilson) interval, and <phi_J>,
+                     <z>, <Sigma_hat_xy> and sd(Sigma_hat_xy) over the
+                     packings the rule accepted as jammed (certified or not)
+                     and over the certified ones
+  pairs.csv          one row per seed and (N, mu): phi_J, z, Sigma_hat_xy
+                     under each rule, and their differences
+  false_fraction.png the false-jam fraction against mu, one curve per N
+                     and rule
+  rules.png          per (N, mu): phi_J(paper) - phi_J(strict) per seed,
+                     and P(Sigma_hat_xy) under each rule
+Scales: smoke (N = 16, mu = 0.1, 1 seed, dphi = 1e-3 instead of 1e-4 so it
+runs in seconds: it checks the pipeline, not the physics), quick (N = 16,
+mu = 0.1, 5 seeds, SPEC's protocol; minutes), full (N = 16 at mu = 0.01,
+0.1, 1 with 20 seeds; N = 32 at mu = 0.1 and 1 with 10 seeds; hours).
+Exits 1 if the counts do not add up (a record whose status is neither
+jammed, false jam, unjammed nor failed) or a run fails to start.
+"""
+import argparse
+import math
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from jamode_plot import InputError, make_output_dir, plt, run_main, save_figure  # noqa: E402
+
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
+
+# (N, mu, seeds, rules); a rule is (tag, extra jamode options).
+STRICT = ("strict", [])
+PAPER = ("paper", ["--stop", "paper"])
+VERLET_PAPER = ("verlet_paper", ["--integrator", "verlet", "--stop", "paper"])
+SCALES = {
+    "smoke": dict(prefix="smoke_", extra=["--dphi", "1e-3"],
+                  ensembles=[(16, 0.1, 1, [STRICT, PAPER])]),
+    "quick": dict(prefix="", extra=[], ensembles=[(16, 0.1, 5, [STRICT, PAPER])]),
+    "full": dict(prefix="", extra=[], ensembles=[
+        (16, 0.1, 20, [STRICT, PAPER, VERLET_PAPER]),
+        (16, 1.0, 20, [STRICT, PAPER]),
+        (16, 0.01, 20, [STRICT, PAPER]),
+        (32, 0.1, 10, [STRICT, PAPER]),
+        (32, 1.0, 10, [STRICT, PAPER]),
+    ]),
+}
+JAMMED = ("jammed_certified", "jammed_uncertified")
+KNOWN = JAMMED + ("false_jam", "unjammed", "failed")
+RULE_STYLE = {"strict": dict(colour="tab:blue", marker="o", label="strict rule"),
+              "paper": dict(colour="tab:red", marker="s", label="paper's rule (default dynamics)"),
+              "verlet_paper": dict(colour="tab:gray", marker="P",
+                                   label="paper's rule, velocity Verlet dt 0.05")}
+
+
+def mu_text(mu):
+    return f"{mu:g}"
+
+
+def file_name(scale, n, mu, tag):
+    return f"{SCALES[scale]['prefix']}cj{n}_mu{mu_text(mu)}_{tag}.h5"
+
+
+def run_ensemble(jamode, path, n, mu, count, options, extra, jobs):
+    command = [jamode, "--protocol", "compress", "--quiet", "--N", str(n), "--mu", mu_text(mu),
+               "--count", str(count), "--jobs", str(jobs), "--out", path] + extra + options
+    print("running:", " ".join(command[1:]), flush=True)
+    done = subprocess.run(command)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} exited with {done.returncode}")
+
+
+def read_ensemble(path):
+    """One dict per packing: seed, status and the measurements."""
+    rows = []
+    with h5py.File(path, "r") as f:
+        for key in sorted(f["packings"].keys()):
+            a = f["packings"][key].attrs
+
+            def text(name):
+                v = a.get(name, b"")
+                return v.decode() if isinstance(v, bytes) else str(v)
+
+            rows.append(dict(seed=int(a["seed"]), status=text("status"),
+                             phi_J=float(a.get("phi_J", math.nan)), z=float(a["z"]),
+                             sigma_hat_xy=float(a["sigma_hat_xy"]),
+                             reason=text("certification_reason") or text("reason"),
+                             wall=float(a.get("wall_seconds", math.nan))))
+    return rows
+
+
+def wilson(k, n, z=1.96):
+    if n == 0:
+        return math.nan, math.nan
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def mean_se(values):
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0:
+        return math.nan, math.nan
+    se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
+    return float(v.mean()), float(se)
+
+
+def summarize(n, mu, tag, rows):
+    counts = {s: sum(r["status"] == s for r in rows) for s in KNOWN}
+    unknown = [r["status"] for r in rows if r["status"] not in KNOWN]
+    if unknown:
+        raise RuntimeError(f"N {n} mu {mu} {tag}: unexpected statuses {sorted(set(unknown))}")
+    accepted = [r for r in rows if r["status"] in JAMMED or r["status"] == "false_jam"]
+    certified = [r for r in rows if r["status"] in JAMMED]
+    lo, hi = wilson(counts["false_jam"], len(accepted))
+    out = dict(N=n, mu=mu, rule=tag, packings=len(rows), accepted=len(accepted),
+               certified=len(certified), false_jam=counts["false_jam"],
+               unjammed=counts["unjammed"], failed=counts["failed"],
+               false_fraction=counts["false_jam"] / len(accepted) if accepted else math.nan,
+               false_lo=lo, false_hi=hi,
+               wall_per_packing=float(np.nanmean([r["wall"] for r in rows])) if rows else math.nan)
+    for group, members in (("accepted", accepted), ("certified", certified)):
+        for q in ("phi_J", "z", "sigma_hat_xy"):
+            out[f"{q}_mean_{group}"], out[f"{q}_se_{group}"] = mean_se([r[q] for r in members])
+        s = [r["sigma_hat_xy"] for r in members]
+        out[f"sigma_hat_xy_sd_{group}"] = float(np.std(s, ddof=1)) if len(s) > 1 else math.nan
+    return out
+
+
+def pair_rows(n, mu, by_rule):
+    strict = {r["seed"]: r for r in by_rule.get("strict", [])}
+    rows = []
+    for tag, members in by_rule.items():
+        if tag == "strict":
+            continue
+        for r in members:
+            s = strict.get(r["seed"])
+            if s is None:
+                continue
+            rows.append(dict(N=n, mu=mu, rule=tag, seed=r["seed"], status=r["status"],
+                             status_strict=s["status"], phi_J=r["phi_J"],
+                             phi_J_strict=s["phi_J"], d_phi_J=r["phi_J"] - s["phi_J"],
+                             z=r["z"], z_strict=s["z"], sigma_hat_xy=r["sigma_hat_xy"],
+                             sigma_hat_xy_strict=s["sigma_hat_xy"]))
+    return rows
+
+
+def plot_fractions(summary, out_dir):
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    rows = []
+    for n in sorted({s["N"] for s in summary}):
+        for tag in RULE_STYLE:
+            pts = sorted((s["mu"], s["false_fraction"], s["false_lo"], s["false_hi"])
+                         for s in summary if s["N"] == n and s["rule"] == tag)
+            if not pts:
+                continue
+            mu, f, lo, hi = (np.array(c) for c in zip(*pts))
+            st = RULE_STYLE[tag]
+            ax.errorbar(mu, f, yerr=[f - lo, hi - f], marker=st["marker"], color=st["colour"],
+                        linestyle="-" if n == 16 else "--", capsize=3,
+                        label=f"N = {n}, {st['label']}")
+            rows += [dict(N=n, rule=tag, mu=m, false_fraction=a, lo=b, hi=c)
+                     for m, a, b, c in pts]
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\mu$")
+    ax.set_ylabel("false jams / packings the rule accepted")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=7)
+    ax.set_title("Certification of compression-jammed packings")
+    save_figure(fig, out_dir, "false_fraction", rows)
+
+
+def plot_rules(pairs, ensembles, out_dir):
+    keys = sorted({(p["N"], p["mu"]) for p in pairs})
+    if not keys:
+        return
+    fig, axes = plt.subplots(2, len(keys), figsize=(3.6 * len(keys), 6.4), squeeze=False)
+    rows = []
+    for col, (n, mu) in enumerate(keys):
+        ax = axes[0][col]
+        for tag in RULE_STYLE:
+            sel = [p for p in pairs if (p["N"], p["mu"], p["rule"]) == (n, mu, tag)]
+            if not sel:
+                continue
+            st = RULE_STYLE[tag]
+            ax.plot([p["seed"] for p in sel], [p["d_phi_J"] for p in sel], st["marker"],
+                    color=st["colour"], fillstyle="none", label=st["label"])
+            rows += [dict(panel="d_phi_J", N=n, mu=mu, rule=tag, seed=p["seed"],
+                          value=p["d_phi_J"]) for p in sel]
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_title(f"N = {n}, $\\mu$ = {mu_text(mu)}", fontsize=9)
+        ax.set_xlabel("seed")
+        ax.set_ylabel(r"$\phi_J - \phi_J^{\rm strict}$")
+        ax.legend(fontsize=6)
+        ax = axes[1][col]
+        values = {tag: [r["sigma_hat_xy"] for r in ensembles.get((n, mu, tag), [])
+                        if r["status"] in JAMMED + ("false_jam",)] for tag in RULE_STYLE}
+        every = [v for vs in values.values() for v in vs]
+        if every:
+            bins = np.linspace(min(every), max(every), 9) if max(every) > min(every) else 9
+            for tag, vs in values.items():
+                if vs:
+                    st = RULE_STYLE[tag]
+                    ax.hist(vs, bins=bins, histtype="step", density=True, color=st["colour"],
+                            label=st["label"])
+                    rows += [dict(panel="sigma_hat_xy", N=n, mu=mu, rule=tag, seed="",
+                                  value=v) for v in vs]
+        ax.set_xlabel(r"$\hat\Sigma_{xy}$ (accepted packings)")
+        ax.set_ylabel("density")
+    fig.tight_layout()
+    save_figure(fig, out_dir, "rules", rows)
+
+
+def write_csv(path, rows):
+    import csv
+    if not rows:
+        return
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("jamode")
+    ap.add_argument("work_dir")
+    ap.add_argument("out_dir")
+    ap.add_argument("--scale", choices=sorted(SCALES), default="quick")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--report-only", action="store_true",
+                    help="analyse the ensembles already in WORK_DIR; run nothing")
+    args = ap.parse_args()
+    if args.jobs < 1:
+        raise InputError(f"--jobs must be >= 1 (got {args.jobs})")
+    os.makedirs(args.work_dir, exist_ok=True)
+    make_output_dir(args.out_dir)
+    scale = SCALES[args.scale]
+    summary, pairs, ensembles = [], [], {}
+    for n, mu, count, rules in scale["ensembles"]:
+        by_rule = {}
+        for tag, options in rules:
+            path = os.path.join(args.work_dir, file_name(args.scale, n, mu, tag))
+            if not args.report_only:
+                run_ensemble(args.jamode, path, n, mu, count, options, scale["extra"], args.jobs)
+            if not os.path.exists(path):
+                print(f"missing: {path} (skipped)", file=sys.stderr)
+                continue
+            rows = read_ensemble(path)
+            by_rule[tag] = ensembles[(n, mu, tag)] = rows
+            s = summarize(n, mu, tag, rows)
+            summary.append(s)
+            print(f"N {n:3d} mu {mu_text(mu):>5} {tag:13s}: {s['packings']:3d} packings, "
+                  f"{s['accepted']} accepted as jammed, {s['false_jam']} false "
+                  f"({s['false_fraction']:.2f}, 95% {s['false_lo']:.2f}-{s['false_hi']:.2f}), "
+                  f"{s['unjammed']} unjammed, {s['failed']} failed; <phi_J> "
+                  f"{s['phi_J_mean_accepted']:.4f}, <z> {s['z_mean_accepted']:.3f}, "
+                  f"<Sigma_hat_xy> {s['sigma_hat_xy_mean_accepted']:+.3f}, "
+                  f"{s['wall_per_packing']:.0f} s/packing", flush=True)
+        pairs += pair_rows(n, mu, by_rule)
+    write_csv(os.path.join(args.out_dir, "false_jamming.csv"), summary)
+    write_csv(os.path.join(args.out_dir, "pairs.csv"), pairs)
+    if summary:
+        plot_fractions(summary, args.out_dir)
+        plot_rules(pairs, ensembles, args.out_dir)
+    for p in pairs:
+        if p["status"] != p["status_strict"]:
+            print(f"seed {p['seed']} N {p['N']} mu {mu_text(p['mu'])}: {p['rule']} "
+                  f"{p['status']}, strict {p['status_strict']}")
+    return 0
+
+
+def checked_main():
+    try:
+        main()
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    run_main(checked_main)
