@@ -89,10 +89,18 @@ def run_ensemble(jamode, path, n, mu, count, options, extra, jobs):
         raise RuntimeError(f"{' '.join(command)} exited with {done.returncode}")
 
 
+class BusyFile(RuntimeError):
+    """An ensemble file that cannot be opened now (a run may be writing it)."""
+
+
 def read_ensemble(path):
     """One dict per packing: seed, status and the measurements."""
     rows = []
-    with h5py.File(path, "r") as f:
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:  # e.g. locked by the jamode run still writing it
+        raise BusyFile(f"{path}: cannot open ({e})") from None
+    with f:
         for key in sorted(f["packings"].keys()):
             a = f["packings"][key].attrs
 
@@ -266,7 +274,13 @@ def main():
             if not os.path.exists(path):
                 print(f"missing: {path} (skipped)", file=sys.stderr)
                 continue
-            rows = read_ensemble(path)
+            try:
+                rows = read_ensemble(path)
+            except BusyFile as e:
+                if not args.report_only:
+                    raise
+                print(f"skipped: {e}", file=sys.stderr)
+                continue
             by_rule[tag] = ensembles[(n, mu, tag)] = rows
             s = summarize(n, mu, tag, rows)
             summary.append(s)

@@ -135,7 +135,13 @@ def main():
         if not os.path.exists(path):
             print(f"missing: {path} (skipped)", file=sys.stderr)
             continue
-        rows = [r for r in nullspace_rows(args.jamode, path) if r["status"] in JAMMED]
+        try:
+            rows = [r for r in nullspace_rows(args.jamode, path) if r["status"] in JAMMED]
+        except RuntimeError as e:
+            if not args.report_only:
+                raise
+            print(f"skipped: {e}", file=sys.stderr)
+            continue
         sampled = [r for r in rows if r["nullspace_status"] == "sampled" or r["dimension"] == 0]
         for r in rows:
             sd = 0.0 if r["dimension"] == 0 else r.get("sd_sigma_hat_xy", math.nan)

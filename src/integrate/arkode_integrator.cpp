@@ -238,14 +238,27 @@ void ArkodeIntegrator::create(double t0) {
   if (!h_->mem) throw IntegrationError(name() + ": ARKStepCreate failed");
   check(STEP(SetUserData, h_->mem, this), "ARKStepSetUserData");
   check(STEP(SetErrHandlerFn, h_->mem, &Callbacks::error, this), "ARKStepSetErrHandlerFn");
-  if (h_->erk)
+  if (h_->erk) {
     check(ERKStepSetTableName(h_->mem, options_.table.c_str()), "ERKStepSetTableName");
-  else if (options_.implicit)
-    check(ARKStepSetTableName(h_->mem, options_.implicit_table.c_str(), "ARKODE_ERK_NONE"),
-          "ARKStepSetTableName");
-  else
-    check(ARKStepSetTableName(h_->mem, "ARKODE_DIRK_NONE", options_.table.c_str()),
-          "ARKStepSetTableName");
+    // ARKODE's dense output for a 5th-order table is its degree-4 Hermite
+    // interpolant, which the event locator evaluates itself at a third of the
+    // cost in right-hand sides (event_locator.hpp); it agrees with
+    // ERKStepGetDky to 4.4e-15 (measured over 1.4e8 entries of an N = 16
+    // compression, positions up to L ~ 5: rounding).
+    ARKodeButcherTable table = ARKodeButcherTable_LoadERKByName(options_.table.c_str());
+    const bool fifth_order = table && table->q == 5;
+    if (table) ARKodeButcherTable_Free(table);
+    locator_.set_interpolant(fifth_order ? EventLocator::Interpolant::hermite4
+                                         : EventLocator::Interpolant::solver);
+  } else {
+    locator_.set_interpolant(EventLocator::Interpolant::solver);
+    if (options_.implicit)
+      check(ARKStepSetTableName(h_->mem, options_.implicit_table.c_str(), "ARKODE_ERK_NONE"),
+            "ARKStepSetTableName");
+    else
+      check(ARKStepSetTableName(h_->mem, "ARKODE_DIRK_NONE", options_.table.c_str()),
+            "ARKStepSetTableName");
+  }
   attach_linear_solver(true);
   set_tolerances();
   if (options_.initial_step > 0)

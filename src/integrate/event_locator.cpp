@@ -62,8 +62,52 @@ bool EventLocator::apply_next_event(DiskSystem& system, double& t, const double*
   return true;
 }
 
+void EventLocator::ensure_slopes(const DiskSystem& system, double t_new, const double* y_new) {
+  if (have_slopes_) return;
+  const std::size_t n = system.size();
+  f_old_.resize(n);
+  f_new_.resize(n);
+  system.rhs(t_old_, y_old_.data(), f_old_.data());
+  system.rhs(t_new, y_new, f_new_.data());
+  have_slopes_ = true;
+}
+
+const double* EventLocator::hermite4(const DiskSystem& system, double t_new, const double* y_new,
+                                     double t) {
+  // arkode_interp.c, arkInterpEvaluate_Hermite, degree 4, d = 0, with
+  // tau = (t - t_new) / h in [-1, 0] and X = (y_old, y_new, f_old, f_new, f_a).
+  const std::size_t n = system.size();
+  const double h = t_new - t_old_;
+  y_dense_.resize(n);
+  if (!have_fa_) {
+    // f_a: the right-hand side on the cubic at tau = -1/3.
+    const double tau = -1.0 / 3.0, tau2 = tau * tau, tau3 = tau * tau2;
+    const double a0 = 3.0 * tau2 + 2.0 * tau3, a1 = 1.0 - 3.0 * tau2 - 2.0 * tau3;
+    const double a2 = h * (tau2 + tau3), a3 = h * (tau + 2.0 * tau2 + tau3);
+    for (std::size_t e = 0; e < n; ++e)
+      y_dense_[e] = a0 * y_old_[e] + a1 * y_new[e] + a2 * f_old_[e] + a3 * f_new_[e];
+    f_a_.resize(n);
+    system.rhs(t_new - h / 3.0, y_dense_.data(), f_a_.data());
+    have_fa_ = true;
+  }
+  const double tau = (t - t_new) / h, tau2 = tau * tau, tau3 = tau * tau2, tau4 = tau * tau3;
+  const double a0 = -6.0 * tau2 - 16.0 * tau3 - 9.0 * tau4;
+  const double a1 = 1.0 + 6.0 * tau2 + 16.0 * tau3 + 9.0 * tau4;
+  const double a2 = h * 0.25 * (-5.0 * tau2 - 14.0 * tau3 - 9.0 * tau4);
+  const double a3 = h * (tau + 2.0 * tau2 + tau3);
+  const double a4 = h * 27.0 * 0.25 * (-tau4 - 2.0 * tau3 - tau2);
+  for (std::size_t e = 0; e < n; ++e)
+    y_dense_[e] = a0 * y_old_[e] + a1 * y_new[e] + a2 * f_old_[e] + a3 * f_new_[e] +
+                  a4 * f_a_[e];
+  return y_dense_.data();
+}
+
 bool EventLocator::locate(const DiskSystem& system, double t_new, const double* y_new,
-                          const DenseOutput& dense) {
+                          const DenseOutput& solver_dense) {
+  have_slopes_ = have_fa_ = false;
+  const DenseOutput own = [&](double t) { ensure_slopes(system, t_new, y_new);
+                                           return hermite4(system, t_new, y_new, t); };
+  const DenseOutput& dense = interpolant_ == Interpolant::hermite4 ? own : solver_dense;
   const std::size_t n = system.size();
   const std::size_t m = system.n_roots();
   g_new_.resize(m);
@@ -91,7 +135,6 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
   // y_root serves as the buffer: its other entries are never read.
   std::size_t first = m;
   double t_first = t_new;
-  bool have_slopes = false;
   std::vector<double>& y_root = y_root_;
   y_root.assign(y_new, y_new + n);
   local_.assign(crossed_.size(), 0);
@@ -100,13 +143,7 @@ bool EventLocator::locate(const DiskSystem& system, double t_new, const double* 
     inputs_.clear();
     if (!system.root_inputs(r, inputs_)) continue;
     local_[k] = 1;
-    if (!have_slopes) {
-      f_old_.resize(n);
-      f_new_.resize(n);
-      system.rhs(t_old, y_old_.data(), f_old_.data());
-      system.rhs(t_new, y_new, f_new_.data());
-      have_slopes = true;
-    }
+    ensure_slopes(system, t_new, y_new);
     auto cubic = [&](double t) {
       const double s = (t - t_old) / h, s2 = s * s, s3 = s2 * s;
       const double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s) * h;
