@@ -66,3 +66,13 @@ if(TARGET failure_atlas)
   add_test(NAME validate.failure_atlas_quick COMMAND failure_atlas --quick)
   set_tests_properties(validate.failure_atlas_quick PROPERTIES TIMEOUT 60 LABELS validate)
 endif()
+
+# The same for the integrator cross-check (validate/cross_check.cpp): its quick
+# run exits 0 only if the fitted orders lie in their stated bands (velocity
+# Verlet second order on the segments without mode changes and on the
+# frictionless collision, first order on the collision that creates a
+# sticking contact; the inertial trajectory O(m) from the overdamped one).
+if(TARGET cross_check)
+  add_test(NAME validate.cross_check_quick COMMAND cross_check --quick)
+  set_tests_properties(validate.cross_check_quick PROPERTIES TIMEOUT 30 LABELS validate)
+endif()
