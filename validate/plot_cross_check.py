@@ -120,7 +120,7 @@ def plot_verlet(directory):
         positions = [number(r["err_position"]) for r in drawn]
         # (the CSV's dt_min and dt_max are rounded: compare with a margin)
         fitted = [(d, y) for d, y in zip(dts, positions)
-                  if lo * (1 - 1e-6) <= d <= hi * (1 + 1e-6)]
+                  if lo * (1 - 1e-4) <= d <= hi * (1 + 1e-4)]
         order = 1 if slope.get("position", 2) < 1.5 else 2
         guide(ax, [d for d, _ in fitted], [y for _, y in fitted], order, f"slope {order}")
         if main == "mid-step":

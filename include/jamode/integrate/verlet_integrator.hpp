@@ -25,8 +25,14 @@
 // Unlike the ARKODE backends this one does not stop at mode changes: contact
 // creation and breakage and the Coulomb projection happen at the end of each
 // step, as in the paper's DEM. The contact set therefore lags the geometry by
-// up to one step and the reset is first order at a stick-slip transition;
-// smooth stretches of the motion are second order (tests/integrate checks it).
+// up to one step. Measured against ARKODE (validate/cross_check, docs/
+// VALIDATION.md): creation and breakage (a kink in f_n) and the projection at
+// stick -> slip and slip -> stick cost O(h^2) in the step where they happen,
+// so motions through them stay second order, as smooth stretches are
+// (tests/integrate checks those); but a contact created sticking starts at
+// xi = 0 at the step's end, where the continuous model has already stretched
+// it by w (t_{n+1} - t_c), an O(h) offset that the sticking spring keeps, so a
+// run through such a creation is first order.
 //
 // Divergence (a non-finite value, or a disk moving more than half a small
 // diameter in one step, far past the stability limit) throws IntegrationError
