@@ -87,3 +87,13 @@ if(EXISTS /usr/bin/python3)
       TIMEOUT 120 LABELS validate FIXTURES_REQUIRED ${study}_smoke)
   endforeach()
 endif()
+
+# The same for the integrator cross-check (validate/cross_check.cpp): its quick
+# run exits 0 only if the fitted orders lie in their stated bands (velocity
+# Verlet second order on the segments without mode changes and on the
+# frictionless collision, first order on the collision that creates a
+# sticking contact; the inertial trajectory O(m) from the overdamped one).
+if(TARGET cross_check)
+  add_test(NAME validate.cross_check_quick COMMAND cross_check --quick)
+  set_tests_properties(validate.cross_check_quick PROPERTIES TIMEOUT 30 LABELS validate)
+endif()
