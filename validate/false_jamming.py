@@ -25,6 +25,12 @@ to OUT_DIR:
                      and over the certified ones
   pairs.csv          one row per seed and (N, mu): phi_J, z, Sigma_hat_xy
                      under each rule, and their differences
+  distributions.csv  per (N, mu) and rule, against the strict rule on the
+                     same seeds: each quantity's mean under both, the
+                     difference with its standard error, the two-sample
+                     Kolmogorov-Smirnov statistic D and its permutation
+                     p-value (5000 relabellings, fixed seed), over the
+                     packings each rule accepted as jammed
   false_fraction.png the false-jam fraction against mu, one curve per N
                      and rule
   rules.png          per (N, mu): phi_J(paper) - phi_J(strict) per seed,
@@ -173,6 +179,43 @@ def pair_rows(n, mu, by_rule):
     return rows
 
 
+def ks_statistic(a, b):
+    """Two-sample Kolmogorov-Smirnov D: the largest gap between the ECDFs."""
+    a, b = np.sort(a), np.sort(b)
+    grid = np.concatenate([a, b])
+    return float(np.max(np.abs(np.searchsorted(a, grid, side="right") / len(a) -
+                               np.searchsorted(b, grid, side="right") / len(b))))
+
+
+def distribution_rows(n, mu, by_rule, permutations=5000):
+    """Each non-strict rule's accepted packings against the strict rule's."""
+    accepted = JAMMED + ("false_jam",)
+    strict = [r for r in by_rule.get("strict", []) if r["status"] in accepted]
+    rng = np.random.default_rng(12345)
+    rows = []
+    for tag, members in by_rule.items():
+        if tag == "strict":
+            continue
+        other = [r for r in members if r["status"] in accepted]
+        if len(other) < 2 or len(strict) < 2:
+            continue
+        for q in ("phi_J", "z", "sigma_hat_xy"):
+            a = np.array([r[q] for r in other])
+            b = np.array([r[q] for r in strict])
+            d = ks_statistic(a, b)
+            pooled = np.concatenate([a, b])
+            hits = 0
+            for _ in range(permutations):
+                rng.shuffle(pooled)
+                hits += ks_statistic(pooled[:len(a)], pooled[len(a):]) >= d - 1e-12
+            se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+            rows.append(dict(N=n, mu=mu, rule=tag, quantity=q, n=len(a), n_strict=len(b),
+                             mean=float(a.mean()), mean_strict=float(b.mean()),
+                             difference=float(a.mean() - b.mean()), se_difference=se,
+                             ks_D=d, ks_p_permutation=(hits + 1) / (permutations + 1)))
+    return rows
+
+
 def plot_fractions(summary, out_dir):
     fig, ax = plt.subplots(figsize=(5.5, 4))
     rows = []
@@ -264,7 +307,7 @@ def main():
     os.makedirs(args.work_dir, exist_ok=True)
     make_output_dir(args.out_dir)
     scale = SCALES[args.scale]
-    summary, pairs, ensembles = [], [], {}
+    summary, pairs, ensembles, distributions = [], [], {}, []
     for n, mu, count, rules in scale["ensembles"]:
         by_rule = {}
         for tag, options in rules:
@@ -292,8 +335,14 @@ def main():
                   f"<Sigma_hat_xy> {s['sigma_hat_xy_mean_accepted']:+.3f}, "
                   f"{s['wall_per_packing']:.0f} s/packing", flush=True)
         pairs += pair_rows(n, mu, by_rule)
+        distributions += distribution_rows(n, mu, by_rule)
     write_csv(os.path.join(args.out_dir, "false_jamming.csv"), summary)
     write_csv(os.path.join(args.out_dir, "pairs.csv"), pairs)
+    write_csv(os.path.join(args.out_dir, "distributions.csv"), distributions)
+    for d in distributions:
+        print(f"N {d['N']} mu {mu_text(d['mu'])} {d['rule']} vs strict, {d['quantity']}: "
+              f"{d['mean']:.4f} vs {d['mean_strict']:.4f} (difference {d['difference']:+.4f} "
+              f"+- {d['se_difference']:.4f}), KS D {d['ks_D']:.2f}, p {d['ks_p_permutation']:.3f}")
     if summary:
         plot_fractions(summary, args.out_dir)
         plot_rules(pairs, ensembles, args.out_dir)
