@@ -254,8 +254,12 @@ def plot_rules(pairs, ensembles, out_dir):
             if not sel:
                 continue
             st = RULE_STYLE[tag]
-            ax.plot([p["seed"] for p in sel], [p["d_phi_J"] for p in sel], st["marker"],
-                    color=st["colour"], fillstyle="none", label=st["label"])
+            for false, fill, suffix in ((False, "none", ""), (True, "full", ", false jam")):
+                part = [p for p in sel if (p["status"] == "false_jam") == false]
+                if part:
+                    ax.plot([p["seed"] for p in part], [p["d_phi_J"] for p in part],
+                            st["marker"], color=st["colour"], fillstyle=fill,
+                            linestyle="none", label=st["label"] + suffix)
             rows += [dict(panel="d_phi_J", N=n, mu=mu, rule=tag, seed=p["seed"],
                           value=p["d_phi_J"]) for p in sel]
         ax.axhline(0, color="k", lw=0.5)
@@ -278,6 +282,8 @@ def plot_rules(pairs, ensembles, out_dir):
                                   value=v) for v in vs]
         ax.set_xlabel(r"$\hat\Sigma_{xy}$ (accepted packings)")
         ax.set_ylabel("density")
+        if every:
+            ax.legend(fontsize=6)
     fig.tight_layout()
     save_figure(fig, out_dir, "rules", rows)
 
