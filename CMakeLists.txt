@@ -11,6 +11,13 @@ option(JAMODE_SANITIZE "Build everything with AddressSanitizer and UndefinedBeha
 # library never link MPI, whatever this says.
 set(JAMODE_MPI AUTO CACHE STRING "Build jamode-mpi (AUTO: when MPI is found; ON: require MPI; OFF)")
 set_property(CACHE JAMODE_MPI PROPERTY STRINGS AUTO ON OFF)
+# The libFuzzer target of the packing reader and its test (tests/fuzz/,
+# README.md). libFuzzer comes with clang, not GCC, so clang builds it in a
+# sub-build of its own and this build keeps its compiler. AUTO builds it when
+# a clang++ that links -fsanitize=fuzzer is found (JAMODE_FUZZ_CXX chooses
+# one), ON requires one, OFF never builds it. Needs JAMODE_BUILD_TESTS.
+set(JAMODE_FUZZ AUTO CACHE STRING "Build the fuzz target (AUTO: when clang++ with libFuzzer is found; ON: require it; OFF)")
+set_property(CACHE JAMODE_FUZZ PROPERTY STRINGS AUTO ON OFF)
 
 if(JAMODE_SANITIZE)
   # Every target, so that the tests, the CLI and the library agree; UBSan

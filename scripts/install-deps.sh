@@ -8,6 +8,7 @@ packages=(
   libsundials-dev libsuitesparse-dev libeigen3-dev
   libhdf5-dev hdf5-tools catch2 libcli11-dev
   libopenmpi-dev openmpi-bin
+  clang libclang-rt-dev  # libFuzzer, for the fuzz target (JAMODE_FUZZ)
   python3 python3-numpy python3-h5py python3-matplotlib
 )
 

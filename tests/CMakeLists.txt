@@ -3,14 +3,16 @@ include(Catch)
 
 # One test executable, files laid out like the modules.
 file(GLOB_RECURSE JAMODE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-# tests/parallel/ needs MPI and its launcher: a test executable of its own.
-list(FILTER JAMODE_TEST_SOURCES EXCLUDE REGEX "/parallel/[^/]+\\.cpp$")
+# tests/parallel/ needs MPI and its launcher: a test executable of its own;
+# tests/fuzz/ is built with clang in a sub-build (below).
+list(FILTER JAMODE_TEST_SOURCES EXCLUDE REGEX "/(parallel|fuzz)/[^/]+\\.cpp$")
 add_executable(jamode_tests ${JAMODE_TEST_SOURCES})
 target_link_libraries(jamode_tests PRIVATE jamode_lib jamode_warnings Catch2::Catch2 hdf5::hdf5)
 target_include_directories(jamode_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(jamode_tests PRIVATE
   JAMODE_BINARY="$<TARGET_FILE:jamode>"
-  JAMODE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  JAMODE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  JAMODE_FUZZ_FINDINGS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/findings")
 add_dependencies(jamode_tests jamode)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 # The [mpi] tests run jamode-mpi under the MPI launcher found with it; without
@@ -47,6 +49,72 @@ if(TARGET jamode_mpi)
   set_tests_properties(parallel.mpi_ensemble PROPERTIES
     TIMEOUT 120 LABELS mpi
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endif()
+
+# The fuzz target of the packing reader (tests/fuzz/, option JAMODE_FUZZ):
+# clang configures and builds tests/fuzz as a project of its own when this
+# build is built, and fuzz.packing_reader runs it for JAMODE_FUZZ_SECONDS on
+# seeds the built jamode writes (tests/fuzz/run_fuzz.sh). It passes only if
+# libFuzzer finds nothing.
+if(NOT JAMODE_FUZZ MATCHES "^(AUTO|ON|OFF)$")
+  message(FATAL_ERROR "JAMODE_FUZZ must be AUTO, ON or OFF (got '${JAMODE_FUZZ}')")
+endif()
+set(JAMODE_FUZZ_SECONDS 45 CACHE STRING "Seconds fuzz.packing_reader fuzzes for")
+if(NOT JAMODE_FUZZ STREQUAL "OFF")
+  find_program(JAMODE_FUZZ_CXX NAMES clang++ clang++-14 DOC "clang++ for the fuzz target (JAMODE_FUZZ)")
+  set(fuzz_usable FALSE)
+  if(JAMODE_FUZZ_CXX AND JAMODE_FUZZ_CXX_CHECKED STREQUAL JAMODE_FUZZ_CXX)
+    set(fuzz_usable TRUE)
+  elseif(JAMODE_FUZZ_CXX)
+    # Linking is the test: Debian's clang without libclang-rt-dev compiles
+    # -fsanitize=fuzzer but has no runtime to link. Only a success is
+    # cached, so installing the runtime is noticed at the next configure.
+    set(probe_dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz-probe)
+    file(WRITE ${probe_dir}/probe.cpp
+      "#include <cstddef>\n#include <cstdint>\n"
+      "extern \"C\" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }\n")
+    execute_process(COMMAND ${JAMODE_FUZZ_CXX} -fsanitize=fuzzer,address,undefined probe.cpp -o probe
+                    WORKING_DIRECTORY ${probe_dir} RESULT_VARIABLE probe_status
+                    OUTPUT_QUIET ERROR_QUIET)
+    if(probe_status EQUAL 0)
+      set(fuzz_usable TRUE)
+      set(JAMODE_FUZZ_CXX_CHECKED ${JAMODE_FUZZ_CXX} CACHE INTERNAL "clang++ that links libFuzzer")
+    endif()
+  endif()
+  if(fuzz_usable)
+    # The C compiler of the same clang (FindHDF5 needs the C language).
+    get_filename_component(fuzz_cxx_dir ${JAMODE_FUZZ_CXX} DIRECTORY)
+    get_filename_component(fuzz_cxx_name ${JAMODE_FUZZ_CXX} NAME)
+    string(REPLACE "clang++" "clang" fuzz_cc_name ${fuzz_cxx_name})
+    include(ExternalProject)
+    ExternalProject_Add(jamode_fuzz
+      SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fuzz
+      BINARY_DIR ${CMAKE_CURRENT_BINARY_DIR}/fuzz
+      CMAKE_ARGS -DCMAKE_CXX_COMPILER=${JAMODE_FUZZ_CXX}
+                 -DCMAKE_C_COMPILER=${fuzz_cxx_dir}/${fuzz_cc_name}
+                 -DCMAKE_BUILD_TYPE=RelWithDebInfo
+                 -DJAMODE_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DJAMODE_GENERATED_DIR=${PROJECT_BINARY_DIR}/generated
+      BUILD_ALWAYS TRUE  # its own build decides what is out of date
+      INSTALL_COMMAND "")
+    add_test(NAME fuzz.packing_reader
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh $<TARGET_FILE:jamode>
+                     ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_packing_reader
+                     ${CMAKE_CURRENT_BINARY_DIR}/fuzz-run ${JAMODE_FUZZ_SECONDS})
+    # HDF5 leaks inside itself on some damaged files (tests/lsan.supp);
+    # libFuzzer's leak check would report that as a finding.
+    math(EXPR fuzz_timeout "${JAMODE_FUZZ_SECONDS} + 120")
+    set_tests_properties(fuzz.packing_reader PROPERTIES
+      LABELS fuzz TIMEOUT ${fuzz_timeout}
+      ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+    message(STATUS "fuzz target: built with ${JAMODE_FUZZ_CXX} (test fuzz.packing_reader, ${JAMODE_FUZZ_SECONDS} s)")
+  elseif(JAMODE_FUZZ STREQUAL "ON")
+    message(FATAL_ERROR "JAMODE_FUZZ=ON, but no clang++ that links -fsanitize=fuzzer,address,undefined "
+                        "was found (Debian: clang and libclang-rt-dev, which scripts/install-deps.sh "
+                        "installs; or set JAMODE_FUZZ_CXX)")
+  else()
+    message(STATUS "clang++ with libFuzzer not found: the fuzz target is not built (JAMODE_FUZZ=AUTO)")
+  endif()
 endif()
 
 # Smoke test of a validation command (validate/wp_events.cpp): the quick run of

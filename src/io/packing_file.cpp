@@ -871,9 +871,28 @@ PackingRecord read_packing(const std::string& path, hid_t group, const std::stri
   return record;
 }
 
+/// The version of the superblock at the first HDF5 signature (offset 0, or
+/// 512, 1024, ... after a user block), or -1 if there is none to read.
+int superblock_version(const std::string& path, std::uintmax_t size) {
+  static const char signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) return -1;
+  int version = -1;
+  for (std::uintmax_t at = 0; version < 0 && at + 9 <= size; at = at == 0 ? 512 : 2 * at) {
+    char head[9];
+    if (std::fseek(file, static_cast<long>(at), SEEK_SET) != 0 ||
+        std::fread(head, 1, sizeof head, file) != sizeof head)
+      break;
+    if (std::memcmp(head, signature, sizeof signature) == 0)
+      version = static_cast<unsigned char>(head[8]);
+  }
+  std::fclose(file);
+  return version;
+}
+
 /// Opens a file for reading, turning each way it can fail to open into an
 /// InputError that says which: the checks before H5Fopen exist only to give
-/// a clearer message than HDF5's.
+/// a clearer message than HDF5's, except the superblock version's.
 h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDONLY) {
   h5::disable_error_printing();
   namespace fs = std::filesystem;
@@ -893,6 +912,18 @@ h5::File open_for_reading(const std::string& path, unsigned flags = H5F_ACC_RDON
     const std::string reason = h5::error_stack_text();
     throw InputError(path + ": cannot be read" + (reason.empty() ? "" : " (HDF5: " + reason + ")"));
   }
+  // HDF5's original file format (superblock versions 0 and 1) has no
+  // metadata checksums, so damage in it reaches HDF5's own parsers, which
+  // crash on some of it (docs/ROBUSTNESS.md: the fuzzer found such a file
+  // within seconds). jamode writes the 1.8 format (version 2), in which HDF5
+  // checks every object header and index before it decodes it.
+  const int superblock = superblock_version(path, ec ? 0 : size);
+  if (superblock == 0 || superblock == 1)
+    throw InputError(path + ": is in HDF5's original file format (superblock version " +
+                     std::to_string(superblock) +
+                     "), whose metadata have no checksums, so damage in it cannot be told from "
+                     "data; jamode reads the 1.8 format or newer, which it writes (h5repack "
+                     "--low=1 converts a file)");
   const h5::PropertyList access = h5::file_access_properties();
   h5::File file(access ? H5Fopen(path.c_str(), flags, access.get()) : H5I_INVALID_HID);
   // A writer killed by SIGKILL can leave its lock for a moment after its

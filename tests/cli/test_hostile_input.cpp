@@ -317,6 +317,25 @@ std::vector<Hostile> hostile_files(const std::string& good, const std::string& t
         {"one byte changed in each object header (" + std::to_string(headers.size()) + " headers)",
          p, "damaged", true});
   }
+  {
+    // The same data in HDF5's original format, as h5repack writes it by
+    // default: no metadata checksums, so refused before HDF5 parses it.
+    const std::string p = path("original_format.h5");
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    {
+      Id in(H5Fopen(good.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+      Id out(H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+      for (const char* name : {"parameters", "packings", "summary"})
+        REQUIRE(H5Ocopy(in, name, out, name, H5P_DEFAULT, H5P_DEFAULT) >= 0);
+    }
+    h.push_back({"the same data in HDF5's original format (superblock version 0)", p,
+                 "original file format"});
+  }
+  // A damaged file of that format that the fuzzer found, on which HDF5
+  // 1.10.8 itself crashed (tests/fuzz/findings/README.md).
+  h.push_back({"the fuzzer's damaged file in the original format (HDF5 crashed on it)",
+               std::string(JAMODE_FUZZ_FINDINGS) + "/original-format-H5A__close.h5",
+               "original file format", true});
 
   auto modified = [&](const std::string& what, const std::string& name, const std::string& problem,
                       const std::function<void(hid_t)>& change, bool child = false) {

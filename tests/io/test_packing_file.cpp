@@ -485,9 +485,24 @@ TEST_CASE("bad input files throw InputError naming the problem", "[io]") {
   }
   SECTION("HDF5 file without the format attribute") {
     const std::string path = test::temp_path("io_no_format.h5");
-    { Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose); }
+    {
+      // In the 1.8 format, as jamode writes (the default is the original one).
+      Id access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+      REQUIRE(H5Pset_libver_bounds(access, H5F_LIBVER_V18, H5F_LIBVER_LATEST) >= 0);
+      Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access), H5Fclose);
+    }
     CHECK_THAT(input_error([&] { read_header(path); }),
                Contains("not a jamode file") && Contains("'format'"));
+    CHECK_FALSE(is_jamode_file(path));
+    CHECK_THROWS_AS(PackingWriter(path, test_header(), WriteMode::append), InputError);
+  }
+  SECTION("HDF5's original file format (no metadata checksums)") {
+    // HDF5's default for a new file: superblock version 0.
+    const std::string path = test::temp_path("io_original_format.h5");
+    { Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose); }
+    CHECK_THAT(input_error([&] { read_packings(path); }),
+               Contains(path) && Contains("original file format (superblock version 0)") &&
+                   Contains("h5repack --low=1"));
     CHECK_FALSE(is_jamode_file(path));
     CHECK_THROWS_AS(PackingWriter(path, test_header(), WriteMode::append), InputError);
   }
