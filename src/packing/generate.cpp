@@ -17,6 +17,11 @@ template <class T>
 }
 }  // namespace
 
+RsaCapError::RsaCapError(const std::string& message, Packing start, int placed)
+    : ConfigError(message),
+      start_(std::make_shared<const Packing>(std::move(start))),
+      placed_(placed) {}
+
 void GenerateOptions::validate() const {
   if (n_disks < 2) bad("N", "must be at least 2", n_disks);
   if (n_disks % 2 != 0) bad("N", "must be even (N/2 small and N/2 large disks)", n_disks);
@@ -44,6 +49,10 @@ Packing generate_packing(const GenerateOptions& o) {
 
   Random rng(o.seed);
   const double L = p.box.L;
+  auto finish = [&p] {
+    for (auto& r : p.positions) r = p.box.wrap(r);
+    sync_contacts(p);
+  };
   if (o.placement == Placement::random) {
     for (auto& r : p.positions) {
       r.x = rng.uniform() * L;
@@ -59,8 +68,14 @@ Packing generate_packing(const GenerateOptions& o) {
         if (attempt >= o.rsa_max_attempts) {
           std::ostringstream msg;
           msg << "random sequential addition could not place disk " << k + 1 << " of " << n
-              << " at phi = " << o.phi << " after " << o.rsa_max_attempts << " attempts";
-          throw ConfigError(msg.str());
+              << " at phi = " << o.phi << " within its cap of " << o.rsa_max_attempts
+              << " attempts per disk";
+          // A protocol records the start as far as RSA got, so every disk
+          // needs a position: the rest take one draw each.
+          for (std::size_t m = k; m < n; ++m)
+            p.positions[n - 1 - m] = {rng.uniform() * L, rng.uniform() * L};
+          finish();
+          throw RsaCapError(msg.str(), std::move(p), static_cast<int>(k));
         }
         const Vec2 trial{rng.uniform() * L, rng.uniform() * L};
         bool free = true;
@@ -76,8 +91,7 @@ Packing generate_packing(const GenerateOptions& o) {
       }
     }
   }
-  for (auto& r : p.positions) r = p.box.wrap(r);
-  sync_contacts(p);
+  finish();
   return p;
 }
 

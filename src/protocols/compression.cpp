@@ -57,7 +57,14 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
   ProtocolResult result;
   result.protocol = "compress";
   result.rule = relaxer.minimizer.rule;
-  const Packing start = generate_packing(options.start);
+  Packing start;
+  try {
+    start = generate_packing(options.start);
+  } catch (const RsaCapError& e) {
+    ProtocolResult failed = rsa_cap_failure(result.protocol, e, relaxer);
+    failed.wall_seconds = clock.seconds();
+    return failed;
+  }
   const double start_energy = measure(start, relaxer.model).energy_per_disk;
   BisectionResult<Packing> b = compress_with_bisection(start, start_energy, options.dphi,
                                                        options.phi_max, relaxer, jamming,

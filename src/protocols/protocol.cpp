@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "jamode/analysis/compare.hpp"
+#include "jamode/analysis/measurements.hpp"
 #include "jamode/core/error.hpp"
 
 namespace jamode {
@@ -143,6 +144,18 @@ void certify_into(ProtocolResult& result, const Relaxer& relaxer, const JammingO
     result.status = ProtocolStatus::false_jam;
     result.reason = "certification: " + c.reason;
   }
+}
+
+ProtocolResult rsa_cap_failure(const std::string& protocol, const RsaCapError& error,
+                               const Relaxer& relaxer) {
+  ProtocolResult r;
+  r.protocol = protocol;
+  r.rule = relaxer.minimizer.rule;
+  r.status = ProtocolStatus::failed;
+  r.reason = std::string("rsa_cap: ") + error.what();
+  r.packing = error.start();
+  r.energy_per_disk = measure(r.packing, relaxer.model).energy_per_disk;
+  return r;
 }
 
 }  // namespace jamode

@@ -98,7 +98,14 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
   pre.protocol = "shear";
   pre.rule = relaxer.minimizer.rule;
 
-  const Packing start = generate_packing(options.compression.start);
+  Packing start;
+  try {
+    start = generate_packing(options.compression.start);
+  } catch (const RsaCapError& e) {
+    ProtocolResult failed = rsa_cap_failure(pre.protocol, e, relaxer);
+    failed.phi_t = options.phi_t;  // NaN with phi_t_offset: the seed's phi_J is unknown
+    return finish(std::move(failed));
+  }
   Checkpoint from{start, packing_fraction(start), options.compression.dphi,
                   measure(start, relaxer.model).energy_per_disk};
   double phi_t = options.phi_t;

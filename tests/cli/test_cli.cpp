@@ -312,6 +312,32 @@ TEST_CASE("failed minimizations are recorded - the ensemble goes on and the summ
   CHECK_THAT(r.out, Contains("failed by reason: 3 step_cap;"));
 }
 
+TEST_CASE("a seed whose RSA start cannot be made is a failed record - the ensemble goes on",
+          "[cli][protocol]") {
+  // phi0 = 0.7 is allowed (RSA up to 0.7) but above where RSA jams (about
+  // 0.55): no seed's start is placed within the cap of 10^6 attempts per disk.
+  for (const std::string protocol : {"compress", "shear"}) {
+    const std::string out = test::temp_path("cli_rsa_" + protocol + ".h5");
+    const Run r = jamode_cli(
+        {"--protocol", protocol, "--phi0", "0.7", "--count", "2", "--seed", "4", "--out", out});
+    INFO(protocol << ": " << r.err);
+    REQUIRE(r.code == 0);
+    const auto records = records_of(out);
+    REQUIRE(records.size() == 2);
+    for (const auto& [id, rec] : records) {
+      INFO(id);
+      CHECK(rec.protocol == protocol);
+      CHECK(rec.status == "failed");
+      CHECK_THAT(rec.labels.at("reason"),
+                 StartsWith("rsa_cap: random sequential addition could not place disk") &&
+                     Contains("within its cap of 1000000 attempts per disk"));
+      CHECK(rec.packing.size() == 16);  // the start as far as RSA got
+    }
+    CHECK_THAT(r.out, Contains("2 packings: 2 failed;"));
+    CHECK_THAT(r.out, Contains("failed by reason: 2 rsa_cap;"));
+  }
+}
+
 TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cli][protocol]") {
   const std::string out = test::temp_path("cli_resume.h5");
   // The first run is killed (SIGINT) after a packing or two (each takes ~1-2 s).
@@ -355,6 +381,8 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "compress", "--count", "0"}, "--count"},
       {{"--protocol", "compress", "--jobs", "0"}, "--jobs"},
       {{"--protocol", "compress", "--dphi", "0"}, "dphi"},
+      {{"--protocol", "compress", "--phi0", "1"}, "phi must lie in (0, 1)"},
+      {{"--protocol", "compress", "--phi0", "0.71"}, "random sequential addition"},
       {{"--protocol", "shear", "--phi-t", "1.2"}, "phi_t"},
       {{"--protocol", "shear", "--gamma-max", "-1"}, "gamma_max"},
       {{"--protocol", "compress", "--u-tol", "0"}, "u_tol"},

@@ -102,6 +102,38 @@ TEST_CASE("generation options are validated with the field named", "[packing]") 
   CHECK_THROWS_WITH(o.validate(), Contains("random sequential addition"));
 }
 
+TEST_CASE("random sequential addition at its attempt cap says so - and keeps the start as far as it got",
+          "[packing]") {
+  GenerateOptions o;
+  o.n_disks = 16;
+  o.phi = 0.7;  // valid, but far above where RSA jams (about 0.55)
+  o.seed = 5;
+  o.rsa_max_attempts = 1000;
+  try {
+    generate_packing(o);
+    FAIL("RSA placed 16 disks at phi = 0.7");
+  } catch (const RsaCapError& e) {
+    CHECK_THAT(e.what(), Contains("random sequential addition could not place disk") &&
+                             Contains("of 16 at phi = 0.7") &&
+                             Contains("within its cap of 1000 attempts per disk"));
+    const Packing& p = e.start();
+    REQUIRE(p.size() == 16);
+    CHECK_THAT(packing_fraction(p), WithinRel(0.7, 1e-14));
+    CHECK_NOTHROW(validate_packing(p));
+    REQUIRE(e.placed() > 0);
+    REQUIRE(e.placed() < 16);
+    // The disks it placed (large ones first, from the last index down) do
+    // not overlap.
+    for (int a = 16 - e.placed(); a < 16; ++a)
+      for (int b = a + 1; b < 16; ++b) {
+        const double s = 0.5 * (p.diameters[a] + p.diameters[b]);
+        CHECK(norm2(p.box.separation(p.positions[a], p.positions[b])) >= s * s);
+      }
+    // It is a ConfigError, as `jamode generate` reports it.
+    CHECK_THROWS_AS(generate_packing(o), ConfigError);
+  }
+}
+
 TEST_CASE("sync_contacts keeps surviving stretches and drops separated pairs", "[packing]") {
   Packing p;
   p.box = Box{10.0, 0.0};

@@ -136,6 +136,31 @@ TEST_CASE("a seed that jams before phi_t is recorded as such - with its phi_J",
   CHECK(std::isnan(r.gamma_J) == false);
 }
 
+TEST_CASE("a seed whose RSA start cannot be made is a failed result - not an exception",
+          "[protocols][compression][shear]") {
+  CompressionOptions c = small_compression(3);
+  c.start.phi = 0.7;  // valid, but RSA jams near 0.55
+  c.start.rsa_max_attempts = 1000;
+  const Relaxer relaxer = relaxer_for("erk-bdf");
+  const ProtocolResult r = compression_jam(c, relaxer, JammingOptions{});
+  CHECK(r.protocol == "compress");
+  CHECK(r.status == ProtocolStatus::failed);
+  CHECK(r.reason.rfind("rsa_cap: random sequential addition could not place disk", 0) == 0);
+  CHECK(r.packing.size() == 16);
+  CHECK(std::isnan(r.phi_J));
+  CHECK(r.counts.minimizations == 0);
+
+  ShearOptions s;
+  s.compression = c;
+  s.phi_t = 0.75;
+  const ProtocolResult sr = shear_jam(s, relaxer, JammingOptions{});
+  CHECK(sr.protocol == "shear");
+  CHECK(sr.status == ProtocolStatus::failed);
+  CHECK(sr.reason.rfind("rsa_cap: ", 0) == 0);
+  CHECK(sr.phi_t == 0.75);
+  CHECK(sr.packing.size() == 16);
+}
+
 // The issue asks that A and B return the same network for most packings:
 // asserted as a majority of the rejammed results (measured: 2 of 2, with the
 // event locator and ERKStep; 1 of 3 before the sliding-mode fix).

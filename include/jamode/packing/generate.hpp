@@ -12,7 +12,10 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <string>
 
+#include "jamode/core/error.hpp"
 #include "jamode/packing/packing.hpp"
 
 namespace jamode {
@@ -33,7 +36,26 @@ struct GenerateOptions {
   void validate() const;
 };
 
+/// Random sequential addition reached its attempt cap (rsa_max_attempts)
+/// for one disk: at this phi the disks do not fit by RSA. A ConfigError, so
+/// that `jamode generate` reports it as bad usage; a protocol instead
+/// records the seed as a failed packing, with start() as its state.
+class RsaCapError : public ConfigError {
+ public:
+  RsaCapError(const std::string& message, Packing start, int placed);
+  /// The disks RSA placed where it placed them, the others at uniform random
+  /// positions (overlapping); contacts synced as generate_packing's are.
+  const Packing& start() const { return *start_; }
+  int placed() const { return placed_; }  ///< disks placed before the cap
+
+ private:
+  std::shared_ptr<const Packing> start_;  // shared: exceptions are copied
+  int placed_;
+};
+
 /// Generates a packing; contacts are synced to the overlaps (xi = 0, sticking).
+/// Throws ConfigError for invalid options, RsaCapError (rsa only) when a
+/// disk cannot be placed.
 Packing generate_packing(const GenerateOptions& options);
 
 }  // namespace jamode

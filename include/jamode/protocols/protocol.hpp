@@ -28,6 +28,7 @@
 #include "jamode/analysis/compare.hpp"
 #include "jamode/integrate/backends.hpp"
 #include "jamode/minimize/minimizer.hpp"
+#include "jamode/packing/generate.hpp"
 #include "jamode/packing/packing.hpp"
 #include "jamode/protocols/bisection.hpp"
 #include "jamode/system/model.hpp"
@@ -154,6 +155,12 @@ Certification certify(const Packing& jammed, double energy_per_disk, const Relax
 /// the certification passes (jammed_certified, or jammed_before_phi_t).
 void certify_into(ProtocolResult& result, const Relaxer& relaxer, const JammingOptions& options,
                   ProtocolStatus status_if_certified = ProtocolStatus::jammed_certified);
+
+/// A seed whose random sequential addition start could not be made: a
+/// failed result (the seed's record, not the run's end) with the reason
+/// "rsa_cap: <why>" and the start as far as RSA got.
+ProtocolResult rsa_cap_failure(const std::string& protocol, const RsaCapError& error,
+                               const Relaxer& relaxer);
 
 /// One bisection trial on a packing: apply `deform` to a copy of `accepted`,
 /// minimize it, and account the statistics into `stats`.
