@@ -25,6 +25,8 @@ Writes to OUT_DIR:
   nullspace_summary.csv   one row per (N, mu): packings sampled, median and
                           quartiles of sd_null, sd_between, their ratio,
                           and the mean polytope dimension
+  nullspace_fits.csv      per mu: the exponent of sd_null and of sd_between
+                          against N (log-log least squares)
   nullspace_scaling.png   sd_null (median, quartiles) and sd_between against
                           N, one colour per mu; and the polytope dimension
                           per non-rattler against N (numbers drawn: .csv)
@@ -95,15 +97,18 @@ def plot(summary, out_dir):
                       sd_between=s["sd_between"], dimension_per_disk=s["dimension_per_disk"])
                  for s in sel]
     if rows:
-        ns = np.array(sorted({r["N"] for r in rows}), dtype=float)
-        ref = [r["sd_null_median"] for r in rows if r["N"] == ns[0]]
-        if ref and np.isfinite(ref[0]) and ref[0] > 0:
-            ax.plot(ns, ref[0] * np.sqrt(ns[0] / ns), "k:", lw=1, label=r"$\propto N^{-1/2}$")
+        # The guide starts on the sd_null of the mu sampled at the most sizes.
+        best = max({r["mu"] for r in rows}, key=lambda m: sum(r["mu"] == m for r in rows))
+        ref = sorted((r["N"], r["sd_null_median"]) for r in rows if r["mu"] == best)
+        ns = np.array([p[0] for p in ref], dtype=float)
+        if np.isfinite(ref[0][1]) and ref[0][1] > 0:
+            ax.plot(ns, ref[0][1] * np.sqrt(ns[0] / ns), "k:", lw=1,
+                    label=rf"$\propto N^{{-1/2}}$ (from $\mu$ = {mu_text(best)})")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("N")
     ax.set_ylabel(r"sd of $\hat\Sigma_{xy}$")
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     ax.set_title("Force indeterminacy against network-to-network spread", fontsize=9)
     bx.set_xscale("log", base=2)
     bx.set_xlabel("N")
@@ -164,6 +169,19 @@ def main():
               f"sd_null median {med:.4f} (quartiles {q1:.4f}-{q3:.4f}), sd_between "
               f"{between:.4f}, ratio {s['ratio']:.3f}, dimension {s['dimension_mean']:.1f} "
               f"({s['dimension_per_disk']:.3f} per non-rattler)", flush=True)
+    # Power laws against N per mu (least squares on log-log; two or more N).
+    fits = []
+    for mu in sorted({s["mu"] for s in summary}):
+        sel = [s for s in summary if s["mu"] == mu]
+        for q in ("sd_null_median", "sd_between"):
+            pts = [(s["N"], s[q]) for s in sel if np.isfinite(s[q]) and s[q] > 0]
+            if len(pts) >= 2:
+                x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+                slope = float(np.polyfit(x, y, 1)[0])
+                fits.append(dict(mu=mu, quantity=q, N_values=len(pts), exponent=slope))
+                print(f"mu {mu_text(mu)}: {q} ~ N^{slope:.2f} over N = "
+                      f"{', '.join(str(p[0]) for p in pts)}")
+    write_csv(os.path.join(args.out_dir, "nullspace_fits.csv"), fits)
     write_csv(os.path.join(args.out_dir, "nullspace_packings.csv"), packings)
     write_csv(os.path.join(args.out_dir, "nullspace_summary.csv"), summary)
     if summary:
