@@ -135,13 +135,15 @@ if(TARGET failure_atlas)
   set_tests_properties(validate.failure_atlas_quick PROPERTIES TIMEOUT 60 LABELS validate)
 endif()
 
-# Smoke runs of the two ensemble studies driven by Python (validate/
-# false_jamming.py, validate/nullspace_scaling.py): one N = 16 packing per
-# rule at a coarse dphi, through jamode, certification, `jamode nullspace`,
-# the tables and the figures. They need Debian's Python with numpy, h5py and
-# matplotlib (scripts/install-deps.sh), and are left out without it.
+# Smoke runs of the ensemble studies driven by Python (validate/
+# false_jamming.py, validate/nullspace_scaling.py, validate/paper_figures.py):
+# one N = 16 packing per rule or protocol at a coarse dphi (and dgamma),
+# through jamode, certification, protocols A and B, `jamode analyze`,
+# `compare` and `nullspace`, the tables and the figures. They need Debian's
+# Python with numpy, h5py and matplotlib (scripts/install-deps.sh), and are
+# left out without it.
 if(EXISTS /usr/bin/python3)
-  foreach(study false_jamming nullspace_scaling)
+  foreach(study false_jamming nullspace_scaling paper_figures)
     # A fresh work directory each time, so the ensembles run rather than resume.
     add_test(NAME validate.${study}_smoke_clean
              COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke)

@@ -188,7 +188,8 @@ def plot_sigma_mean(groups, quantities, out_dir):
         style = jp.protocol_style(protocol)
         mu, mean, sd, count = (np.array(v) for v in zip(*points))
         x = np.full_like(mu, k) if categorical else mu
-        ax.errorbar(x, mean, yerr=sd, marker=style["marker"], fillstyle=style["fillstyle"],
+        # A group of one packing has no sd (NaN): no bar, not a failed plot.
+        ax.errorbar(x, mean, yerr=np.nan_to_num(sd), marker=style["marker"], fillstyle=style["fillstyle"],
                     color=style["colour"], capsize=3, label=f"{style['label']}, N = {n}")
         out += [dict(protocol=protocol, N=n, mu=a, mean_sigma_hat_xy=b, sd=c, n=int(d))
                 for a, b, c, d in points]
@@ -257,7 +258,7 @@ def plot_gamma_j(rows, out_dir):
     for k, ((n, mu), pts) in enumerate(sorted(series.items())):
         pts.sort(key=lambda r: r["mean_phi_t"])
         ax.errorbar([r["mean_phi_t"] for r in pts], [r["mean_gamma_J"] for r in pts],
-                    yerr=[r["se"] for r in pts], marker=markers[k % len(markers)], capsize=3,
+                    yerr=[r["se"] if math.isfinite(r["se"]) else 0.0 for r in pts], marker=markers[k % len(markers)], capsize=3,
                     label=f"N = {n}, $\\mu$ = {mu:g}")
         out += [dict(N=n, mu=mu, phi_t=r["phi_t"], mean_phi_t=r["mean_phi_t"], n=int(r["n"]),
                      mean_gamma_J=r["mean_gamma_J"], sd=r["sd"], se=r["se"]) for r in pts]

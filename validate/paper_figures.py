@@ -1,0 +1,1072 @@
+#!/usr/bin/python3
+"""The paper, reproduced: every figure of Xiong et al. that jamode can make.
+
+Usage: /usr/bin/python3 validate/paper_figures.py JAMODE WORK_DIR OUT_DIR
+                        [--scale smoke|quick|medium|full] [--jobs J] [--report-only]
+
+Runs the ensembles each figure needs (ordinary jamode runs in WORK_DIR, so
+rerunning the command resumes them and --report-only analyses what is
+there), takes every number from `jamode analyze --json`, `jamode compare
+--json` and `jamode nullspace --json`, and writes into OUT_DIR:
+  fig2_z_phi.png          <z_J> and <phi_J> against mu for compression (CJ,
+                          open) and shear (SJ, filled); SJ pooled over the
+                          targets phi_t = phi_J^i - D of Fig. 3, as the paper
+                          averages phi_alpha^i over i and alpha (error bars:
+                          standard errors)
+  fig3_gamma_J.png        <gamma_J> against <phi_t>: (a) per mu at one N,
+                          (b) per N at one mu, with CJ's <phi_J> dashed
+  fig4_sigma_hat_xy.png   P(Sigma_hat_xy) per mu: CJ with its Gaussian fit,
+                          SJ (each offset) with its Weibull fit
+  fig5_sigma_mean.png     <Sigma_hat_xy> against mu, CJ and SJ (bars: sd)
+  ab_mu<mu>/              Table 1 and Figs. 6-9 for protocols A (on the SJ
+                          packings) and B (on the CJ packings) at N = 16, by
+                          validate/plot_analysis.py and plot_compare.py
+  nullspace/              Figs. 10-11 by validate/plot_nullspace.py (the
+                          Fig. 10 packing: the CJ packing with a B partner
+                          whose Sigma_hat_xy is nearest the paper's 0.12)
+  paper_vs_jamode.md      the paper's stated numbers beside jamode's (value,
+                          standard error, n; the N and counts of each side)
+  timings.csv             per ensemble: packings by status, mean wall
+                          seconds per packing from the records, and this
+                          invocation's wall time for it
+  json/                   the analyze, compare and nullspace outputs used
+Every PNG has a CSV of the plotted numbers beside it.
+
+The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
+--jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
+and file name: a file made by either script serves both); SJ is
+`jamode --protocol shear --phi-t-offset D` (the seed's own CJ phi_J minus D,
+SPEC 6.2; the paper's Fig. 3 protocol) into sj<N>_mu<MU>_off<D>.h5; A is
+`jamode --protocol A --input sj...` and B `jamode --protocol B --input cj...
+--delta-gamma 1e-10` (100x SPEC's 1e-12 unjamming increment, as every
+committed B result: the same loop with 100x fewer minimizations). SPEC's
+protocol otherwise (dphi = dgamma = 1e-4, gamma_max = 1, strict rule).
+
+Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
+  smoke   N = 16, mu = 0.1, seed 2 only, SJ at D = 0.005, dphi = dgamma =
+          1e-3, files smoke_*: checks the pipeline, not the physics
+  quick   N = 16, SPEC's protocol: mu = 0.1 and 1 (CJ 3, SJ 2 at D = 0.002
+          and 0.005) and mu = 0 (CJ 2, SJ 2 at D = 0.005); A on every SJ
+          file at mu = 0.1 and 0, B on those CJ files
+  medium  N = 16: mu = 0.01, 0.1, 1 (CJ 20, SJ 10 at D = 0.002 and 0.005)
+          and mu = 0 (CJ 10, SJ 10 at D = 0.005); A and B as quick
+  full    the paper's: Fig. 2 at N = 128 over 10 mu (CJ 50, SJ 50 at D =
+          0.0025, 0.005, 0.01, 0.02), Fig. 3 at N = 32 (mu = 0, 0.1, 1) and
+          N = 16-128 at mu = 0.1 (50 each, D up to 0.04), Figs. 4-5 at
+          N = 64 with 1000 per protocol, Table 1 at N = 16 with 2000 CJ and
+          2000 SJ seeds at 5 offsets (the paper: 1987 CJ, 8925 jammed SJ)
+          and 500 at mu = 0; far beyond a small machine (the estimate
+          printed before starting says how far)
+Before running, the script prints an estimate of the wall time from the
+mean wall seconds per packing of the ensembles already in WORK_DIR (else of
+the built-in table measured on a 2-core machine, TIME_PER_PACKING). Exits 1
+if a jamode run fails to start or exits non-zero, 2 on bad arguments.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from jamode_plot import (InputError, SIGMA_HAT, make_output_dir, plt,  # noqa: E402
+                         protocol_style, run_main, save_figure)
+from false_jamming import mu_text, run_ensemble  # noqa: E402
+from plot_analysis import gaussian_pdf, weibull_pdf  # noqa: E402
+
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
+
+DELTA_GAMMA_B = "1e-10"
+JAMMED = ("jammed_certified", "jammed_uncertified")
+
+
+def scale(prefix, cj_extra, sj_extra, ensembles, fig2, fig3a, fig3b, fig4, fig5, ab, nullspace,
+          seed=1):
+    """ensembles: {(N, mu): (cj_count, {offset: sj_count})}; fig2/fig4/fig5: (N, [mu]);
+    fig3a: (N, [mu]); fig3b: (mu, [N]); ab: [(N, mu, offset)]; nullspace: (N, mu)."""
+    return dict(prefix=prefix, cj_extra=cj_extra, sj_extra=sj_extra, ensembles=ensembles,
+                fig2=fig2, fig3a=fig3a, fig3b=fig3b, fig4=fig4, fig5=fig5, ab=ab,
+                nullspace=nullspace, seed=seed)
+
+
+FULL_MU = [0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0]
+FULL_OFFSETS = [0.0025, 0.005, 0.01, 0.02]
+
+
+def _full():
+    ens = {}
+
+    def add(n, mu, cj, offsets, sj):
+        old_cj, old_sj = ens.get((n, mu), (0, {}))
+        merged = dict(old_sj)
+        for d in offsets:
+            merged[d] = max(merged.get(d, 0), sj)
+        ens[(n, mu)] = (max(old_cj, cj), merged)
+
+    for mu in FULL_MU:                      # Fig. 2 (and 5): N = 128, > 50 per mu
+        add(128, mu, 50, FULL_OFFSETS, 50)
+    for mu in (0.0, 0.1, 1.0):              # Fig. 3(a): N = 32
+        add(32, mu, 50, FULL_OFFSETS + [0.04], 50)
+    for n in (16, 32, 64, 128):             # Fig. 3(b): mu = 0.1
+        add(n, 0.1, 50, FULL_OFFSETS + [0.04], 50)
+    for mu in (0.0, 0.1, 1.0):              # Fig. 4: N = 64, > 1e3 packings
+        add(64, mu, 1000, [0.005], 1000)
+    add(16, 0.1, 2000, FULL_OFFSETS + [0.04], 2000)  # Table 1: 1987 CJ, 8925 SJ
+    add(16, 0.0, 500, [0.01], 500)          # A at mu = 0
+    return scale("", [], [], ens, fig2=(128, FULL_MU), fig3a=(32, [0.0, 0.1, 1.0]),
+                 fig3b=(0.1, [16, 32, 64, 128]), fig4=(64, [0.0, 0.1, 1.0]),
+                 fig5=(128, FULL_MU), ab=[(16, 0.1, FULL_OFFSETS + [0.04]), (16, 0.0, [0.01])],
+                 nullspace=(16, 0.1))
+
+
+SCALES = {
+    "smoke": scale("smoke_", ["--dphi", "1e-3"], ["--dphi", "1e-3", "--dgamma", "1e-3"],
+                   {(16, 0.1): (1, {0.005: 1})}, fig2=(16, [0.1]), fig3a=(16, [0.1]),
+                   fig3b=(0.1, [16]), fig4=(16, [0.1]), fig5=(16, [0.1]),
+                   ab=[(16, 0.1, [0.005])], nullspace=(16, 0.1), seed=2),
+    "quick": scale("", [], [], {(16, 0.1): (3, {0.002: 2, 0.005: 2}),
+                                (16, 1.0): (3, {0.002: 2, 0.005: 2}),
+                                (16, 0.0): (2, {0.005: 2})},
+                   fig2=(16, [0.0, 0.1, 1.0]), fig3a=(16, [0.0, 0.1, 1.0]), fig3b=(0.1, [16]),
+                   fig4=(16, [0.0, 0.1, 1.0]), fig5=(16, [0.0, 0.1, 1.0]),
+                   ab=[(16, 0.1, [0.002, 0.005]), (16, 0.0, [0.005])], nullspace=(16, 0.1)),
+    "medium": scale("", [], [], {(16, 0.01): (20, {0.002: 10, 0.005: 10}),
+                                 (16, 0.1): (20, {0.002: 10, 0.005: 10}),
+                                 (16, 1.0): (20, {0.002: 10, 0.005: 10}),
+                                 (16, 0.0): (10, {0.005: 10})},
+                    fig2=(16, [0.0, 0.01, 0.1, 1.0]), fig3a=(16, [0.0, 0.01, 0.1, 1.0]),
+                    fig3b=(0.1, [16]), fig4=(16, [0.0, 0.1, 1.0]),
+                    fig5=(16, [0.0, 0.01, 0.1, 1.0]),
+                    ab=[(16, 0.1, [0.002, 0.005]), (16, 0.0, [0.005])],
+                    nullspace=(16, 0.1)),
+    "full": _full(),
+}
+
+# Mean wall seconds per packing on one core of the 2-core development machine
+# (shared with other jobs, load average 6-10, so upper bounds), for the estimate
+# when WORK_DIR holds no finished packing of that kind yet. CJ: the strict-rule
+# ensembles of validate/false_jamming.py's full scale (N = 16: 20 seeds at each of
+# mu = 0.01, 0.1, 1, 14-21 s; N = 32: 10 seeds, 73 s; N = 64: 6 seeds, 323 s, all
+# at mu = 0.1); N = 128 extrapolated by the N = 32 -> 64 ratio (5.2x; no N = 128
+# compression has finished on this machine). SJ: the CJ time times SJ_FACTOR[D]
+# (SJ compresses to phi_J^i first, then shears; a run that reaches gamma_max = 1
+# unjammed takes 1e4 strain steps and 10-20x a CJ run): 4.2-10.4x, 6.5x on average,
+# at N = 16, D = 0.002 and 0.005 by this script's medium scale (20-40% of those runs
+# unjammed); D >= 0.01 guessed upwards from there, as more runs reach gamma_max
+# (validate/results/ensemble_n32: N = 32, D = 0.01, 4.8x with half unjammed). A: a
+# fraction of a second. B (delta_gamma 1e-10): N = 16 measured by the medium
+# scale, N = 32 from ensemble_n32 (105 s), larger N scaled by the CJ ratios.
+TIME_PER_PACKING = {
+    "cj": {16: 17.0, 32: 73.0, 64: 323.0, 128: 1700.0},
+    "A": {16: 0.05, 32: 0.1, 64: 0.3, 128: 1.0},
+    "B": {16: 15.0, 32: 105.0, 64: 460.0, 128: 2400.0},
+}
+SJ_FACTOR = {0.002: 6.5, 0.005: 6.5, 0.01: 8.0, 0.02: 12.0, 0.04: 14.0}
+
+
+def table_seconds(kind, n):
+    table = TIME_PER_PACKING[kind]
+    near = min(table, key=lambda k: abs(math.log(k / n)))
+    return table[near] * (n / near) ** 2.3
+
+
+def sj_factor(d):
+    return SJ_FACTOR[min(SJ_FACTOR, key=lambda k: abs(math.log(k / d)))]
+
+
+# ---- file names and runs ----------------------------------------------------
+
+def cj_name(sc, n, mu):
+    return f"{sc['prefix']}cj{n}_mu{mu_text(mu)}_strict.h5"
+
+
+def sj_name(sc, n, mu, d):
+    return f"{sc['prefix']}sj{n}_mu{mu_text(mu)}_off{d:g}.h5"
+
+
+def a_name(sc, n, mu, d):
+    return f"{sc['prefix']}A_on_sj{n}_mu{mu_text(mu)}_off{d:g}.h5"
+
+
+def b_name(sc, n, mu):
+    return f"{sc['prefix']}B_on_cj{n}_mu{mu_text(mu)}_dg{DELTA_GAMMA_B}.h5"
+
+
+def plan(sc):
+    """Every run of the scale in order: dicts of kind, N, mu, offset, count, file,
+    source (A, B)."""
+    runs = []
+    for (n, mu), (cj, sj) in sc["ensembles"].items():
+        runs.append(dict(kind="cj", N=n, mu=mu, offset=None, count=cj, file=cj_name(sc, n, mu)))
+        for d, count in sj.items():
+            runs.append(dict(kind="sj", N=n, mu=mu, offset=d, count=count,
+                             file=sj_name(sc, n, mu, d)))
+    for n, mu, offsets in sc["ab"]:
+        for d in offsets:
+            runs.append(dict(kind="A", N=n, mu=mu, offset=d,
+                             count=sc["ensembles"][(n, mu)][1][d], file=a_name(sc, n, mu, d),
+                             source=sj_name(sc, n, mu, d)))
+        runs.append(dict(kind="B", N=n, mu=mu, offset=None, count=sc["ensembles"][(n, mu)][0],
+                         file=b_name(sc, n, mu), source=cj_name(sc, n, mu)))
+    return runs
+
+
+def read_records(path):
+    """[(status, wall_seconds, protocol)] of a jamode file, [] if absent."""
+    if not os.path.exists(path):
+        return []
+    out = []
+    with h5py.File(path, "r") as f:
+        if "packings" not in f:
+            return []
+        for key in sorted(f["packings"].keys()):
+            a = f["packings"][key].attrs
+            s = a.get("status", b"")
+            p = a.get("protocol", b"")
+            out.append((s.decode() if isinstance(s, bytes) else str(s),
+                        float(a.get("wall_seconds", math.nan)),
+                        p.decode() if isinstance(p, bytes) else str(p)))
+    return out
+
+
+def expected_packings(run, work_dir):
+    """How many records the run will hold: its count for CJ and SJ; for A the
+    jammed SJ sources, for B the jammed CJ sources (what exists now, else the
+    source's count as an upper bound)."""
+    if run["kind"] in ("cj", "sj"):
+        return run["count"]
+    src = read_records(os.path.join(work_dir, run["source"]))
+    if not src:
+        return run["count"]
+    jammed = sum(s in JAMMED for s, _, _ in src)
+    return jammed + max(0, run["count"] - len(src))
+
+
+def mean_wall(path):
+    walls = [w for _, w, _ in read_records(path) if math.isfinite(w)]
+    return (float(np.mean(walls)), len(walls)) if walls else (math.nan, 0)
+
+
+def per_packing_seconds(run, work_dir, runs):
+    """Measured mean wall seconds per packing: this file's; else that of the other
+    files of the same kind and N (and offset, for SJ) in WORK_DIR; for SJ else the
+    CJ time (measured or tabled) times SJ_FACTOR; else the built-in table."""
+    own, k = mean_wall(os.path.join(work_dir, run["file"]))
+    if k:
+        return own, "this file"
+
+    def measured(select):
+        walls = [mean_wall(os.path.join(work_dir, r["file"])) for r in runs
+                 if r is not run and select(r)]
+        walls = [(m, c) for m, c in walls if c]
+        total = sum(c for _, c in walls)
+        return (sum(m * c for m, c in walls) / total, total) if total else (math.nan, 0)
+
+    same, c = measured(lambda r: r["kind"] == run["kind"] and r["N"] == run["N"]
+                       and r["offset"] == run["offset"])
+    if c:
+        return same, f"{c} packings of other {run['kind']} files"
+    if run["kind"] == "sj":
+        f = sj_factor(run["offset"])
+        cj, c = measured(lambda r: r["kind"] == "cj" and r["N"] == run["N"])
+        if c:
+            return cj * f, f"{c} CJ packings here x {f:g}"
+        return table_seconds("cj", run["N"]) * f, f"built-in CJ time x {f:g}"
+    return table_seconds(run["kind"], run["N"]), "built-in table"
+
+
+def estimate(runs, work_dir, jobs):
+    print("estimate (wall time at --jobs %d, from mean wall seconds per packing):" % jobs)
+    total = 0.0
+    for r in runs:
+        done = len(read_records(os.path.join(work_dir, r["file"])))
+        todo = max(0, expected_packings(r, work_dir) - done)
+        sec, source = per_packing_seconds(r, work_dir, runs)
+        t = todo * sec / (jobs if r["kind"] in ("cj", "sj", "B") else 1)
+        total += t
+        if todo:
+            print(f"  {r['file']:40s} {todo:6d} to run x {sec:8.1f} s ({source}) = "
+                  f"{t / 3600:8.2f} h")
+    print(f"  total: {total / 60:.0f} min = {total / 3600:.2f} h = {total / 86400:.1f} days "
+          f"at --jobs {jobs}", flush=True)
+    return total
+
+
+def run_jamode(jamode, args, cwd):
+    print("running:", " ".join(args), flush=True)
+    done = subprocess.run([jamode] + args, cwd=cwd)
+    if done.returncode != 0:
+        raise RuntimeError(f"jamode {' '.join(args)} exited with {done.returncode}")
+
+
+def execute(run, sc, jamode, work_dir, jobs):
+    seed = [] if sc["seed"] == 1 else ["--seed", str(sc["seed"])]
+    if run["kind"] == "cj":
+        # false_jamming.py's exact command and name, so either script resumes the file.
+        run_ensemble(jamode, os.path.join(work_dir, run["file"]), run["N"], run["mu"],
+                     run["count"], seed, sc["cj_extra"], jobs)
+    elif run["kind"] == "sj":
+        run_jamode(jamode, ["--protocol", "shear", "--quiet", "--N", str(run["N"]),
+                            "--mu", mu_text(run["mu"]), "--phi-t-offset", f"{run['offset']:g}",
+                            "--count", str(run["count"]), "--jobs", str(jobs),
+                            "--out", run["file"]] + seed + sc["sj_extra"], work_dir)
+    elif run["kind"] == "A":
+        run_jamode(jamode, ["--protocol", "A", "--quiet", "--input", run["source"],
+                            "--out", run["file"]], work_dir)
+    else:
+        run_jamode(jamode, ["--protocol", "B", "--quiet", "--input", run["source"],
+                            "--delta-gamma", DELTA_GAMMA_B, "--jobs", str(jobs),
+                            "--out", run["file"]], work_dir)
+
+
+def jamode_json(jamode, args, cwd, save=None):
+    done = subprocess.run([jamode] + args + ["--json"], cwd=cwd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"jamode {' '.join(args)}: exit {done.returncode}: "
+                           f"{done.stderr.strip()}")
+    if save:
+        with open(save, "w") as f:
+            f.write(done.stdout)
+    return nulls_to_nan(json.loads(done.stdout))
+
+
+def nulls_to_nan(doc):
+    """JSON null (a number jamode could not compute) as NaN, recursively."""
+    if doc is None:
+        return math.nan
+    if isinstance(doc, list):
+        return [nulls_to_nan(v) for v in doc]
+    if isinstance(doc, dict):
+        return {k: nulls_to_nan(v) for k, v in doc.items()}
+    return doc
+
+
+# ---- statistics from analyze's tables ----------------------------------------
+
+class Analysis:
+    """`jamode analyze --json` of a set of files, looked up by file name."""
+
+    def __init__(self, doc):
+        self.doc = doc
+        self.groups = doc.get("groups", [])
+
+    def group_of(self, name):
+        for g in self.groups:
+            if name in str(g["files"]).split(" "):
+                return g
+        return None
+
+    def rows(self, table, gid):
+        return [r for r in self.doc.get(table, []) if int(r["group"]) == int(gid)]
+
+    def quantity(self, gid, q):
+        for r in self.rows("quantities", gid):
+            if r["quantity"] == q:
+                return r
+        return None
+
+    def statuses(self, gid):
+        return {r["status"]: int(r["count"]) for r in self.rows("status_counts", gid)}
+
+    def fits(self, gid):
+        out = {}
+        for r in self.rows("sigma_hat_xy_fits", gid):
+            out[(r["fit"], r["parameter"])] = (r["value"], r.get("se"))
+            out[(r["fit"], "n")] = (r["n"], None)
+            out[(r["fit"], "excluded")] = (r.get("excluded", 0), None)
+        return out
+
+
+def num(x):
+    return math.nan if x is None else float(x)
+
+
+def pooled(rows):
+    """Mean, sd, se and n of the union of groups given as analyze quantity rows
+    (n, mean, sd): exact, from the group sums of values and squares."""
+    rows = [r for r in rows if r and r["n"] > 0]
+    n = sum(int(r["n"]) for r in rows)
+    if n == 0:
+        return dict(n=0, mean=math.nan, sd=math.nan, se=math.nan)
+    mean = sum(r["n"] * num(r["mean"]) for r in rows) / n
+    ss = sum((r["n"] - 1) * (num(r["sd"]) ** 2 if r["n"] > 1 else 0.0)
+             + r["n"] * (num(r["mean"]) - mean) ** 2 for r in rows)
+    sd = math.sqrt(ss / (n - 1)) if n > 1 else math.nan
+    return dict(n=n, mean=mean, sd=sd, se=sd / math.sqrt(n) if n > 1 else math.nan)
+
+
+def single(row):
+    if not row or not row["n"] > 0:
+        return dict(n=0, mean=math.nan, sd=math.nan, se=math.nan)
+    return dict(n=int(row["n"]), mean=num(row["mean"]), sd=num(row["sd"]), se=num(row["se"]))
+
+
+def fmt(v, digits=3):
+    """digits significant digits; scientific below 1e-2 and from 1e4."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e4):
+        return f"{v:.{max(digits - 1, 0)}e}"
+    return f"{v:#.{digits}g}".rstrip(".")
+
+
+def pm(s, digits=4):
+    """'mean +- se (n)'."""
+    if not s or s["n"] == 0:
+        return "n/a (n = 0)"
+    se = "" if not math.isfinite(s["se"]) else f" ± {fmt(s['se'], 2)}"
+    return f"{fmt(s['mean'], digits)}{se} (n = {s['n']})"
+
+
+# ---- the figures ------------------------------------------------------------
+
+def mu_axis(ax, mus):
+    if any(m == 0 for m in mus):
+        positive = [m for m in mus if m > 0]
+        ax.set_xscale("symlog", linthresh=min(positive) if positive else 1.0)
+    elif len(mus) > 1:
+        ax.set_xscale("log")
+    ax.set_xlabel(r"friction coefficient $\mu$")
+
+
+def fig2_rows(sc, an, runs):
+    n, mus = sc["fig2"]
+    rows = []
+    for mu in mus:
+        cj = an.group_of(cj_name(sc, n, mu))
+        sjs = [an.group_of(r["file"]) for r in runs
+               if r["kind"] == "sj" and r["N"] == n and r["mu"] == mu]
+        sjs = [g for g in sjs if g]
+        for q in ("z", "phi_J"):
+            c = single(an.quantity(cj["group"], q)) if cj else single(None)
+            s = pooled([an.quantity(g["group"], q) for g in sjs])
+            rel = (s["mean"] - c["mean"]) / c["mean"] if c["n"] and s["n"] else math.nan
+            rel_se = (math.sqrt(c["se"] ** 2 + s["se"] ** 2) / c["mean"]
+                      if c["n"] > 1 and s["n"] > 1 else math.nan)
+            rows.append(dict(N=n, mu=mu, quantity=q, cj_n=c["n"], cj_mean=c["mean"],
+                             cj_sd=c["sd"], cj_se=c["se"], sj_n=s["n"], sj_mean=s["mean"],
+                             sj_sd=s["sd"], sj_se=s["se"],
+                             sj_offsets=" ".join(f"{float(str(g['phi_t'])[6:]):g}"
+                                                 for g in sjs),
+                             rel_dev=rel, rel_dev_se=rel_se))
+    return rows
+
+
+def plot_fig2(rows, out_dir):
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    mus = sorted({r["mu"] for r in rows})
+    for ax, q, label, refs in ((axes[0], "z", r"$\langle z_J\rangle$", (4.0, 3.0)),
+                               (axes[1], "phi_J", r"$\langle\phi_J\rangle$", (0.835, 0.765))):
+        sel = sorted((r for r in rows if r["quantity"] == q), key=lambda r: r["mu"])
+        for side, proto, ls in (("cj", "compress", "-"), ("sj", "shear", ":")):
+            st = protocol_style(proto)
+            pts = [r for r in sel if r[f"{side}_n"] > 0]
+            ax.errorbar([r["mu"] for r in pts], [r[f"{side}_mean"] for r in pts],
+                        yerr=[r[f"{side}_se"] if math.isfinite(r[f"{side}_se"]) else 0
+                              for r in pts],
+                        marker=st["marker"], fillstyle=st["fillstyle"], color=st["colour"],
+                        linestyle=ls, capsize=3, label=st["label"])
+        for y in refs:
+            ax.axhline(y, color="0.6", lw=0.8, linestyle="--")
+        ax.axvline(0.1, color="0.8", lw=0.8)
+        mu_axis(ax, mus)
+        ax.set_ylabel(label + " (bars: standard error)")
+        ax.legend(fontsize=7)
+    n = rows[0]["N"] if rows else 0
+    axes[0].set_title(f"(a) N = {n}; dashed: paper's limits 4 and 3", fontsize=9)
+    axes[1].set_title("(b) dashed: paper's 0.835 and 0.765; SJ pooled over D", fontsize=9)
+    save_figure(fig, out_dir, "fig2_z_phi", rows)
+
+
+def gamma_rows(an, files, n, mu, cj_file):
+    out = []
+    cjg = an.group_of(cj_file)
+    cj_phi = single(an.quantity(cjg["group"], "phi_J")) if cjg else single(None)
+    for name in files:
+        g = an.group_of(name)
+        if not g:
+            continue
+        st = an.statuses(g["group"])
+        for r in an.doc.get("gamma_J_vs_phi_t", []):
+            if int(r["group"]) == int(g["group"]):
+                out.append(dict(N=n, mu=mu, phi_t=r["phi_t"], mean_phi_t=r["mean_phi_t"],
+                                n_jammed=int(r["n"]), packings=int(g["packings"]),
+                                unjammed=st.get("unjammed", 0),
+                                mean_gamma_J=r["mean_gamma_J"], sd=r["sd"], se=r["se"],
+                                cj_mean_phi_J=cj_phi["mean"]))
+    return sorted(out, key=lambda r: r["mean_phi_t"])
+
+
+def plot_fig3(sc, an, runs, out_dir):
+    (na, mus_a), (mub, ns_b) = sc["fig3a"], sc["fig3b"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    markers = ["^", "o", "s", "*", "D", "v", "P", "X", "<", ">"]
+    all_rows = []
+    for panel, ax, series in (("a", axes[0], [(na, mu) for mu in mus_a]),
+                              ("b", axes[1], [(n, mub) for n in ns_b])):
+        for k, (n, mu) in enumerate(series):
+            files = [r["file"] for r in runs if r["kind"] == "sj" and r["N"] == n
+                     and r["mu"] == mu]
+            rows = gamma_rows(an, files, n, mu, cj_name(sc, n, mu))
+            if not rows:
+                continue
+            label = f"$\\mu$ = {mu_text(mu)}" if panel == "a" else f"N = {n}"
+            line = ax.errorbar([r["mean_phi_t"] for r in rows], [r["mean_gamma_J"] for r in rows],
+                               yerr=[r["se"] if math.isfinite(r["se"]) else 0 for r in rows],
+                               marker=markers[k % len(markers)], capsize=3, label=label)
+            if math.isfinite(rows[0]["cj_mean_phi_J"]):
+                ax.axvline(rows[0]["cj_mean_phi_J"], color=line[0].get_color(), lw=0.8,
+                           linestyle="--")
+            all_rows += [dict(panel=panel, **r) for r in rows]
+        ax.set_xlabel(r"$\langle\phi_t\rangle$ (over the jammed packings)")
+        ax.set_ylabel(r"$\langle\gamma_J\rangle$ (bars: standard error)")
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+    axes[0].set_title(f"(a) N = {na}; dashed: CJ " + r"$\langle\phi_J\rangle$", fontsize=9)
+    axes[1].set_title(f"(b) $\\mu$ = {mu_text(mub)}", fontsize=9)
+    save_figure(fig, out_dir, "fig3_gamma_J", all_rows)
+    return all_rows
+
+
+def plot_fig4(sc, an, runs, out_dir):
+    n, mus = sc["fig4"]
+    fig, axes = plt.subplots(1, len(mus), figsize=(3.8 * len(mus), 3.4),
+                             constrained_layout=True, squeeze=False)
+    out, fit_rows = [], []
+    sj_colours = ["tab:red", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:purple"]
+    for ax, mu in zip(axes[0], mus):
+        peak = 0.0
+        k_sj = 0
+        files = [cj_name(sc, n, mu)] + [r["file"] for r in runs if r["kind"] == "sj"
+                                        and r["N"] == n and r["mu"] == mu]
+        for name in files:
+            g = an.group_of(name)
+            if not g:
+                continue
+            gid = g["group"]
+            proto = g["protocol"]
+            st = protocol_style(proto)
+            hist = an.rows("sigma_hat_xy_histogram", gid)
+            if not hist:
+                continue
+            centre = np.array([0.5 * (h["bin_lo"] + h["bin_hi"]) for h in hist])
+            density = np.array([h["density"] for h in hist])
+            label = st["label"] if proto == "compress" else f"SJ, D = {str(g['phi_t'])[6:]}"
+            shown = density > 0
+            colour = st["colour"]
+            if proto == "shear":
+                colour = sj_colours[k_sj % len(sj_colours)]
+                k_sj += 1
+            line = ax.plot(centre[shown], density[shown], marker=st["marker"],
+                           fillstyle=st["fillstyle"], linestyle="none", color=colour,
+                           label=label)
+            peak = max(peak, float(density.max()))
+            f = an.fits(gid)
+            x = np.linspace(-0.6, 0.8, 500)
+            if proto == "compress" and ("gaussian", "sd") in f and f[("gaussian", "sd")][0] > 0:
+                ax.plot(x, gaussian_pdf(x, f[("gaussian", "mean")][0], f[("gaussian", "sd")][0]),
+                        "--", color=line[0].get_color(), lw=1)
+            if proto == "shear" and ("weibull", "lambda") in f and f[("weibull", "k")][0] > 0:
+                frac = f[("weibull", "n")][0] / f[("gaussian", "n")][0]
+                ax.plot(x, frac * weibull_pdf(x, f[("weibull", "lambda")][0],
+                                              f[("weibull", "k")][0]),
+                        "-", color=line[0].get_color(), lw=1)
+            out += [dict(N=n, mu=mu, protocol=proto, phi_t=g["phi_t"], bin_lo=h["bin_lo"],
+                         bin_hi=h["bin_hi"], count=int(h["count"]), density=h["density"],
+                         gaussian_density=h["gaussian_density"],
+                         weibull_density=h["weibull_density"]) for h in hist]
+            fit_rows.append(dict(N=n, mu=mu, protocol=proto, phi_t=g["phi_t"], file=name, fits=f,
+                                 **{f"{a}_{b}": v[0] for (a, b), v in f.items()},
+                                 **{f"{a}_{b}_se": v[1] for (a, b), v in f.items()
+                                    if v[1] is not None}))
+        ax.set_xlabel(SIGMA_HAT)
+        ax.set_ylabel(rf"$P$({SIGMA_HAT})")
+        ax.set_xlim(-0.6, 0.8)
+        # The histograms set the scale; a fit to a handful of values can be far taller.
+        ax.set_ylim(0, 1.35 * peak if peak > 0 else 1.0)
+        ax.set_title(f"N = {n}, $\\mu$ = {mu_text(mu)} (dashed Gaussian, solid Weibull)",
+                     fontsize=8)
+        ax.legend(fontsize=6, loc="upper left")
+    save_figure(fig, out_dir, "fig4_sigma_hat_xy", out)
+    return fit_rows
+
+
+def fig5_rows(sc, an, runs):
+    n, mus = sc["fig5"]
+    rows = []
+    for mu in mus:
+        cj = an.group_of(cj_name(sc, n, mu))
+        sjs = [an.group_of(r["file"]) for r in runs
+               if r["kind"] == "sj" and r["N"] == n and r["mu"] == mu]
+        c = single(an.quantity(cj["group"], "Sigma_hat_xy")) if cj else single(None)
+        s = pooled([an.quantity(g["group"], "Sigma_hat_xy") for g in sjs if g])
+        rows.append(dict(N=n, mu=mu, cj_n=c["n"], cj_mean=c["mean"], cj_sd=c["sd"],
+                         cj_se=c["se"], sj_n=s["n"], sj_mean=s["mean"], sj_sd=s["sd"],
+                         sj_se=s["se"]))
+    return rows
+
+
+def plot_fig5(rows, out_dir):
+    fig, ax = plt.subplots(figsize=(4.8, 3.6), constrained_layout=True)
+    for side, proto in (("sj", "shear"), ("cj", "compress")):
+        st = protocol_style(proto)
+        pts = [r for r in rows if r[f"{side}_n"] > 0]
+        ax.errorbar([r["mu"] for r in pts], [r[f"{side}_mean"] for r in pts],
+                    yerr=[r[f"{side}_sd"] if math.isfinite(r[f"{side}_sd"]) else 0 for r in pts],
+                    marker=st["marker"], fillstyle=st["fillstyle"], color=st["colour"],
+                    capsize=3, label=st["label"])
+    for y in (0.13, 0.25):
+        ax.axhline(y, color="0.6", lw=0.8, linestyle="--")
+    ax.axhline(0, color="0.8", lw=0.8)
+    mu_axis(ax, sorted({r["mu"] for r in rows}))
+    ax.set_ylabel(rf"$\langle${SIGMA_HAT}$\rangle$ (bars: sd of P)")
+    ax.set_title(f"N = {rows[0]['N'] if rows else 0}; dashed: paper's SJ 0.13 and 0.25",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    save_figure(fig, out_dir, "fig5_sigma_mean", rows)
+
+
+def run_plot_tool(script, args):
+    """Runs validate/<script> in this process (as `script args...` would), saving
+    a matplotlib start-up per figure set."""
+    module = __import__(script[:-3])
+    saved = sys.argv
+    sys.argv = [script] + args
+    try:
+        module.main()
+    finally:
+        sys.argv = saved
+
+
+def write_csv(path, rows):
+    if not rows:
+        return
+    columns = []
+    for r in rows:
+        columns += [k for k in r if k not in columns]
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        w.writerows(rows)
+    print("wrote", path)
+
+
+# ---- protocols A and B, null space --------------------------------------------
+
+def mobility_summary(an, gids):
+    """Over the groups gids together: load-bearing contacts, the sliding fraction,
+    the mean mobility of the sticking contacts, and the fraction of all contacts
+    below mobility 1e-2 (sticking_zero included), from analyze's mobility tables."""
+    contacts = sliding = sticking = low = 0
+    sticking_sum = 0.0
+    for gid in gids:
+        m = an.rows("mobility", gid)
+        if not m or not m[0]["contacts"] > 0:
+            continue
+        m = m[0]
+        contacts += int(m["contacts"])
+        sliding += int(m["sliding"])
+        sticking += int(m["sticking"])
+        sticking_sum += m["sticking"] * m["sticking_mean"]
+        low += m["sticking_zero"] + sum(h["count"] for h in an.rows("mobility_histogram", gid)
+                                        if h["bin_hi"] <= 1.0001e-2)
+    if contacts == 0:
+        return dict(contacts=0, sliding_fraction=math.nan, sticking_mean=math.nan,
+                    below_1e2=math.nan)
+    return dict(contacts=contacts, sliding_fraction=sliding / contacts,
+                sticking_mean=sticking_sum / sticking if sticking else math.nan,
+                below_1e2=low / contacts)
+
+
+def delta_rows(docs, quantity):
+    """analyze-style (n, mean, sd) rows of one compare delta over all pairs, per doc."""
+    return [dict(n=int(r["n"]), mean=num(r["mean"]), sd=num(r["sd"]))
+            for doc in docs for r in doc.get("deltas", [])
+            if r["quantity"] == quantity and r["pairs"] == "all"]
+
+
+def table1_counts(docs):
+    out = {}
+    for doc in docs:
+        for r in doc.get("table1", []):
+            out[r["category"]] = out.get(r["category"], 0) + int(r["count"])
+    return out
+
+
+def do_ab(sc, jamode, work_dir, out_dir, json_dir):
+    """Table 1 and Figs. 6-9 per (N, mu) of the scale: A on the SJ file of every
+    offset listed, B on the CJ file; analyze (A's files form one group), compare
+    per file pair, and the existing plot tools. One summary dict per (N, mu)."""
+    results = []
+    for n, mu, offsets in sc["ab"]:
+        cj, b = cj_name(sc, n, mu), b_name(sc, n, mu)
+        pairs = [(d, sj_name(sc, n, mu, d), a_name(sc, n, mu, d)) for d in offsets]
+        needed = [cj, b] + [f for _, s_, a in pairs for f in (s_, a)]
+        missing = [f for f in needed if not os.path.exists(os.path.join(work_dir, f))]
+        if missing:
+            print(f"A/B at N {n} mu {mu_text(mu)}: missing {', '.join(missing)} (skipped)",
+                  file=sys.stderr)
+            continue
+        tag = f"ab_mu{mu_text(mu)}"
+        an_path = os.path.join(json_dir, f"{tag}_analysis.json")
+        an = Analysis(jamode_json(jamode, ["analyze"] + needed, work_dir, an_path))
+        sa_paths, sa_docs = [], []
+        for d, sj, a in pairs:
+            path = os.path.join(json_dir, f"{tag}_sj_off{d:g}_A.json")
+            sa_docs.append(jamode_json(jamode, ["compare", sj, a], work_dir, path))
+            sa_paths.append(path)
+        cb_path = os.path.join(json_dir, f"{tag}_cj_B.json")
+        cb = jamode_json(jamode, ["compare", cj, b], work_dir, cb_path)
+        fig_dir = os.path.join(out_dir, tag)
+        make_output_dir(fig_dir)
+        if an.groups:
+            run_plot_tool("plot_analysis.py", [an_path, fig_dir])
+        docs = [(p, f"SJ (D = {d:g}) / A") for p, (d, _, _) in zip(sa_paths, pairs)]
+        docs.append((cb_path, "CJ / B"))
+        docs = [(p, label) for p, label in docs
+                if any(r["count"] > 0 for r in json.load(open(p)).get("table1", []))]
+        if docs:
+            run_plot_tool("plot_compare.py", [p for p, _ in docs] + [fig_dir] +
+                          [x for _, label in docs for x in ("--label", label)])
+
+        def groups(names):
+            return [g for g in (an.group_of(f) for f in names) if g]
+
+        def summary(names):
+            gs = groups(names)
+            return dict(groups=gs, fits=[(g, an.fits(g["group"])) for g in gs],
+                        sigma=pooled([an.quantity(g["group"], "Sigma_hat_xy") for g in gs]),
+                        mobility=mobility_summary(an, [g["group"] for g in gs]),
+                        packings=sum(int(g["packings"]) for g in gs))
+
+        res = dict(N=n, mu=mu, offsets=offsets, sj_A=sa_docs, cj_B=cb, cb_path=cb_path,
+                   cj=summary([cj]), B=summary([b]), sj=summary([s_ for _, s_, _ in pairs]),
+                   A=summary([a for _, _, a in pairs]))
+        results.append(res)
+    return results
+
+
+def do_nullspace(sc, jamode, work_dir, out_dir, json_dir, ab):
+    n, mu = sc["nullspace"]
+    cj = cj_name(sc, n, mu)
+    if not os.path.exists(os.path.join(work_dir, cj)):
+        return None
+    ns_path = os.path.join(json_dir, "nullspace.json")
+    rows = [r for r in jamode_json(jamode, ["nullspace", cj], work_dir, ns_path)
+            if r["status"] in JAMMED]
+    sampled = [r for r in rows if r["nullspace_status"] == "sampled"]
+    partner = next((r for r in ab if r["N"] == n and r["mu"] == mu), None)
+    deltas = {}
+    if partner:
+        deltas = {p["a_id"]: p["delta_sigma_hat_xy"] for p in partner["cj_B"].get("pairs", [])
+                  if isinstance(p.get("delta_sigma_hat_xy"), float)
+                  and math.isfinite(p["delta_sigma_hat_xy"])}
+    candidates = [r for r in sampled if r["id"] in deltas] or sampled
+    if not candidates:
+        return dict(rows=rows, sampled=[], chosen=None)
+    chosen = min(candidates, key=lambda r: abs(r["dem_sigma_hat_xy"] - 0.12))
+    fig_dir = os.path.join(out_dir, "nullspace")
+    make_output_dir(fig_dir)
+    args = [ns_path, fig_dir, "--id", chosen["id"]]
+    if partner and deltas:
+        args += ["--compare", partner["cb_path"]]
+    run_plot_tool("plot_nullspace.py", args)
+    return dict(rows=rows, sampled=sampled, chosen=chosen, delta=deltas.get(chosen["id"]),
+                N=n, mu=mu)
+
+
+# ---- the side-by-side table --------------------------------------------------
+
+def crossover(rows, q="z"):
+    """mu where CJ <q> crosses the midpoint of its values at the smallest and
+    largest mu (log-linear interpolation); NaN with fewer than 3 positive mu."""
+    pts = sorted((r["mu"], r["cj_mean"]) for r in rows if r["quantity"] == q and r["mu"] > 0
+                 and r["cj_n"] > 0)
+    if len(pts) < 3:
+        return math.nan
+    mid = 0.5 * (pts[0][1] + pts[-1][1])
+    for (m0, y0), (m1, y1) in zip(pts, pts[1:]):
+        if (y0 - mid) * (y1 - mid) <= 0 and y0 != y1:
+            t = (mid - y0) / (y1 - y0)
+            return math.exp(math.log(m0) + t * (math.log(m1) - math.log(m0)))
+    return math.nan
+
+
+def fit_text(f, fit):
+    if fit == "weibull":
+        if ("weibull", "lambda") not in f:
+            return "n/a"
+        lam, lse = f[("weibull", "lambda")]
+        k, kse = f[("weibull", "k")]
+        excl = int(f.get(("weibull", "excluded"), (0, None))[0])
+        return (f"λ = {fmt(lam, 3)} ± {fmt(lse, 2)}, k = {fmt(k, 3)} ± {fmt(kse, 2)} "
+                f"(n = {int(f[('weibull', 'n')][0])}, {excl} ≤ 0 left out)")
+    if ("gaussian", "mean") not in f:
+        return "n/a"
+    mean, mse = f[("gaussian", "mean")]
+    sd, sse = f[("gaussian", "sd")]
+    return (f"mean {fmt(mean, 3)} ± {fmt(mse, 2)}, sd {fmt(sd, 3)} ± {fmt(sse, 2)} "
+            f"(n = {int(f[('gaussian', 'n')][0])})")
+
+
+def paper_table(sc, scale_name, f2, f3, f4fits, f5, ab, ns):
+    lines = []
+
+    def row(fig, quantity, paper, paper_n, jamode, jamode_n):
+        lines.append(f"| {fig} | {quantity} | {paper} | {paper_n} | {jamode} | {jamode_n} |")
+
+    n2, mus2 = sc["fig2"]
+    by = {(r["mu"], r["quantity"]): r for r in f2}
+
+    def side(mu, q, s):
+        r = by.get((mu, q))
+        if not r:
+            return single(None)
+        return dict(n=r[f"{s}_n"], mean=r[f"{s}_mean"], sd=r[f"{s}_sd"], se=r[f"{s}_se"])
+
+    lo, hi = min(mus2), max(mus2)
+    counts = f"N = {n2}; seeds 1-{max(sc['ensembles'][(n2, m)][0] for m in mus2)}, n jammed"
+    for q, name, small, large in (("z", "<z_J>", "≈ 4", "≈ 3"),
+                                  ("phi_J", "<phi_J>", "≈ 0.835", "≈ 0.765 (0.76 in Sec. 4)")):
+        for mu, lim, paper in ((lo, "small-mu limit", small), (hi, "large-mu limit", large)):
+            row("2", f"{name}, {lim}", paper, "N = 128, > 50 per mu",
+                f"mu = {mu_text(mu)}: CJ {pm(side(mu, q, 'cj'))}; SJ {pm(side(mu, q, 'sj'))}",
+                counts)
+    row("2", "crossover mu_c (CJ <z_J> halfway between its end values)", "≈ 0.1",
+        "N = 128", fmt(crossover(f2), 2) + (" (needs ≥ 3 mu > 0)" if len(
+            [m for m in mus2 if m > 0]) < 3 else ""), f"N = {n2}, mu {', '.join(map(mu_text, mus2))}")
+    for mu in mus2:
+        parts = []
+        for q, name in (("z", "z"), ("phi_J", "phi")):
+            r = by.get((mu, q))
+            if r and math.isfinite(r["rel_dev"]):
+                se = (f" ± {100 * r['rel_dev_se']:.2f}%" if math.isfinite(r["rel_dev_se"])
+                      else "")
+                parts.append(f"{name}: {100 * r['rel_dev']:+.2f}%{se}")
+        r = by.get((mu, "z"))
+        row("2", f"(SJ - CJ)/CJ at mu = {mu_text(mu)}", "< 0.5% (SJ phi slightly lower)",
+            "N = 128", "; ".join(parts) or "n/a",
+            f"CJ n = {r['cj_n']}, SJ n = {r['sj_n']} (pooled over D = {r['sj_offsets']})"
+            if r else "n/a")
+    series = {}
+    for r in f3:  # panels (a) and (b) share the (N, mu) of both
+        rows = series.setdefault((r["N"], r["mu"]), [])
+        if all(x["phi_t"] != r["phi_t"] for x in rows):
+            rows.append(r)
+    for (n, mu), rows in sorted(series.items()):
+        pts = "; ".join(f"<phi_t> {r['mean_phi_t']:.4f}: {fmt(r['mean_gamma_J'], 3)} ± "
+                        f"{fmt(r['se'], 2)} ({r['n_jammed']} of {r['packings']} jammed)"
+                        for r in rows)
+        row("3", f"<gamma_J> against phi_t, N = {n}, mu = {mu_text(mu)}",
+            "rises as phi falls; range moves to lower phi as mu grows", "N = 32 (a); 16-128 (b)",
+            pts, f"N = {n}, offsets D = " + ", ".join(str(r["phi_t"])[6:] for r in rows))
+    mub, nsb = sc["fig3b"]
+    cjb = [r for r in f2 if r["mu"] == mub and r["quantity"] == "phi_J" and r["N"] == n2]
+    row("3", f"CJ <phi_J> where <gamma_J> turns vertical (mu = {mu_text(mub)})",
+        "≈ 0.82 (large N)", "N = 64 line", pm(side(mub, "phi_J", "cj")) if cjb else "see Fig. 2",
+        f"N = {n2}")
+    if len(nsb) < 2:
+        row("3", "slope d<gamma_J>/d<phi> grows with N", "yes", "N = 16-128",
+            "not measured at this scale", f"N = {nsb[0]} only")
+    n4, _ = sc["fig4"]
+    paper_weibull = {0.0: "λ ≈ 0.17, k ≈ 3.0", 0.1: "λ ≈ 0.21, k ≈ 3.5", 1.0: "λ ≈ 0.27, k ≈ 3.9"}
+    for fr in f4fits:
+        if fr["protocol"] == "compress":
+            f = fr["fits"]
+            row("4", f"CJ P(Sigma_hat_xy), mu = {mu_text(fr['mu'])}: Gaussian",
+                "zero mean, sd ≈ 0.1", "N = 64, > 1e3", fit_text(f, "gaussian"), f"N = {n4}")
+    for fr in f4fits:
+        if fr["protocol"] == "shear":
+            f = fr["fits"]
+            row("4", f"SJ P(Sigma_hat_xy), mu = {mu_text(fr['mu'])}, D = {str(fr['phi_t'])[6:]}: "
+                "Weibull", paper_weibull.get(fr["mu"], "(mu not in the paper's Fig. 4)") +
+                "; every Sigma_hat > 0", "N = 64, > 1e3", fit_text(f, "weibull"), f"N = {n4}")
+    n5, _ = sc["fig5"]
+    for r in f5:
+        row("5", f"<Sigma_hat_xy>, mu = {mu_text(r['mu'])}",
+            "SJ ≈ 0.13 (mu → 0) rising to ≈ 0.25 (large mu); CJ 0", "N = 128",
+            f"SJ {pm(dict(n=r['sj_n'], mean=r['sj_mean'], se=r['sj_se'], sd=r['sj_sd']))}, "
+            f"sd {fmt(r['sj_sd'], 3)}; CJ {pm(dict(n=r['cj_n'], mean=r['cj_mean'], se=r['cj_se'], sd=r['cj_sd']))}, "
+            f"sd {fmt(r['cj_sd'], 3)}", f"N = {n5}; SJ pooled over D")
+    def fits_text(summary, fit):
+        return "; ".join((f"D = {str(g['phi_t'])[6:]}: " if g["protocol"] == "shear" else "")
+                         + fit_text(f, fit) for g, f in summary["fits"]) or "n/a"
+
+    for res in ab:
+        mu, n = res["mu"], res["N"]
+        where = f"N = {n}, mu = {mu_text(mu)}"
+        ds = ", ".join(f"{d:g}" for d in res["offsets"])
+        if mu == 0.1:
+            row("6", "P(Sigma_hat_xy) of SJ and of A: Weibull", "λ ≈ 0.27, k ≈ 2.5",
+                "N = 16, mu = 0.1", "SJ " + fits_text(res["sj"], "weibull") + "; A (all D) " +
+                fits_text(res["A"], "weibull"), where + f", SJ at D = {ds}")
+            row("7", "P(Sigma_hat_xy) of CJ and of B: Gaussian", "zero mean, sd Δ ≈ 0.2",
+                "N = 16, mu = 0.1", "CJ " + fits_text(res["cj"], "gaussian") + "; B " +
+                fits_text(res["B"], "gaussian"), where)
+        for label, docs, src, paper_counts in (
+                ("A on SJ", res["sj_A"], res["sj"], "8875 / 50 / 0 of 8925 (99.4% / 0.6% / 0)"),
+                ("B on CJ", [res["cj_B"]], res["cj"], "1899 / 88 / 0 of 1987 (95.6% / 4.4% / 0)")):
+            c = table1_counts(docs)
+            total = sum(c.values())
+            pct = (" (" + " / ".join(f"{100 * c.get(k, 0) / total:.0f}%" for k in
+                                      ("same_network", "different_network", "unjammed")) + ")"
+                   if total else "")
+            src_text = (f"SJ at D = {ds}: " if label.startswith("A") else "") + \
+                f"{src['packings']} source packings, {total} jammed ones rejammed and compared"
+            row("Table 1", f"{label}: same / different network / unjammed, mu = {mu_text(mu)}",
+                paper_counts if mu == 0.1 else "(not given for mu = 0)",
+                "N = 16, mu = 0.1" if mu == 0.1 else "N = 16",
+                f"{c.get('same_network', 0)} / {c.get('different_network', 0)} / "
+                f"{c.get('unjammed', 0)} of {total}{pct}", f"{where}; {src_text}")
+            dr = pooled(delta_rows(docs, "delta_r"))
+            dsig = pooled(delta_rows(docs, "delta_sigma_hat_xy"))
+            if mu == 0.1:
+                paper_ds = "~ 10^-2.5 = 3.2e-3" if label.startswith("A") else "~ 10^-3.5 = 3.2e-4"
+                paper_dr = "~ 2e-12"
+            else:
+                paper_ds = "~ 1e-7" if label.startswith("A") else "(not given)"
+                paper_dr = "< 1e-12" if label.startswith("A") else "(not given)"
+            row("8", f"{label}: <Delta r>, mu = {mu_text(mu)}", paper_dr, "N = 16", pm(dr, 3),
+                f"{where}; pairs compared")
+            row("8", f"{label}: <Delta Sigma_hat_xy>, mu = {mu_text(mu)}", paper_ds, "N = 16",
+                pm(dsig, 3), f"{where}; pairs compared")
+        if mu > 0:
+            paper = {"sj": "many near ξ ~ 1, fewer at ~ 1e-3",
+                     "A": "essentially no sliding; most ~ 1e-3",
+                     "cj": "small fraction sliding; many ~ 1e-3",
+                     "B": "like CJ"}
+            for k, name in (("sj", "SJ"), ("A", "A"), ("cj", "CJ"), ("B", "B")):
+                m = res[k]["mobility"]
+                row("9", f"mobility ξ of {name}, mu = {mu_text(mu)}", paper[k], "N = 16, mu = 0.1",
+                    f"sliding {fmt(m['sliding_fraction'], 3)}, mean of sticking "
+                    f"{fmt(m['sticking_mean'], 3)}, below 1e-2 {fmt(m['below_1e2'], 3)}",
+                    f"{where}; {m['contacts']} load-bearing contacts")
+    if ns and ns.get("chosen"):
+        c = ns["chosen"]
+        row("10", "one CJ packing: DEM Sigma_hat_xy; null-space sd; DEM spread (CJ vs B)",
+            "DEM ≈ 0.12; null-space width ≫ band 5e-3", "N = 16, mu = 0.1",
+            f"packing {c['id']}: DEM {fmt(c['dem_sigma_hat_xy'], 3)}, null-space mean "
+            f"{fmt(c['mean_sigma_hat_xy'], 3)}, sd {fmt(c['sd_sigma_hat_xy'], 3)}, DEM at "
+            f"percentile {fmt(c['dem_percentile'], 3)}; |Delta Sigma_hat_xy| to B "
+            f"{fmt(ns.get('delta'), 3)}",
+            f"N = {ns['N']}, mu = {mu_text(ns['mu'])}; dimension {c['dimension']}, "
+            f"{int(c['samples'])} samples")
+        sds = np.array([r["sd_sigma_hat_xy"] for r in ns["sampled"]])
+        dem = np.array([r["dem_sigma_hat_xy"] for r in ns["rows"]])
+        q1, med, q3 = np.percentile(sds, [25, 50, 75])
+        edges = 10 ** np.arange(-5, 0.01, 0.25)
+        counts, _ = np.histogram(sds, bins=edges)
+        k = int(np.argmax(counts))
+        row("11", "peak of p(sd of the null-space Sigma_hat_xy) over CJ packings", "≈ 1e-2",
+            "N = 16, mu = 0.1 (all CJ)",
+            f"median {fmt(med, 3)} (quartiles {fmt(q1, 3)} to {fmt(q3, 3)}); modal log bin "
+            f"{fmt(edges[k], 2)}-{fmt(edges[k + 1], 2)}",
+            f"{len(sds)} of {len(ns['rows'])} jammed CJ packings sampled")
+        row("11", "null-space sd against the DEM spread over packings", "comparable",
+            "N = 16, mu = 0.1", f"median sd {fmt(med, 3)}; sd of DEM Sigma_hat_xy over packings "
+            f"{fmt(float(np.std(dem, ddof=1)) if len(dem) > 1 else math.nan, 3)}",
+            f"{len(dem)} packings")
+    head = [f"# The paper's numbers beside jamode's (scale {scale_name})", "",
+            "jamode: mean ± standard error (n = packings or pairs used); fits: maximum "
+            "likelihood with asymptotic standard errors (`jamode analyze`). The paper gives "
+            "no error bars; its N and counts are in the fourth column. SJ: phi_t = phi_J^i - D "
+            "(the seed's own CJ phi_J minus D); Fig. 2 pools SJ over every D, as the paper "
+            "averages phi_alpha over i and alpha.", "",
+            "| Fig. | quantity | paper | paper's N, count | jamode | jamode's N, count |",
+            "|---|---|---|---|---|---|"]
+    return "\n".join(head + lines) + "\n"
+
+
+# ---- main ---------------------------------------------------------------------
+
+def timings_rows(runs, work_dir, elapsed):
+    rows = []
+    for r in runs:
+        rec = read_records(os.path.join(work_dir, r["file"]))
+        walls = [w for _, w, _ in rec if math.isfinite(w)]
+        st = {}
+        for s, _, _ in rec:
+            st[s] = st.get(s, 0) + 1
+        rows.append(dict(file=r["file"], kind=r["kind"], N=r["N"], mu=r["mu"],
+                         offset="" if r["offset"] is None else r["offset"], count=r["count"],
+                         packings=len(rec),
+                         statuses=" ".join(f"{k}:{v}" for k, v in sorted(st.items())),
+                         wall_per_packing=float(np.mean(walls)) if walls else math.nan,
+                         wall_sum=float(np.sum(walls)) if walls else math.nan,
+                         this_run_seconds=elapsed.get(r["file"], 0.0)))
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("jamode")
+    ap.add_argument("work_dir")
+    ap.add_argument("out_dir")
+    ap.add_argument("--scale", choices=["smoke", "quick", "medium", "full"], default="quick")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--report-only", action="store_true",
+                    help="analyse the ensembles already in WORK_DIR; run nothing")
+    args = ap.parse_args()
+    if args.jobs < 1:
+        raise InputError(f"--jobs must be >= 1 (got {args.jobs})")
+    jamode = os.path.abspath(args.jamode)
+    work_dir, out_dir = os.path.abspath(args.work_dir), os.path.abspath(args.out_dir)
+    os.makedirs(work_dir, exist_ok=True)
+    make_output_dir(out_dir)
+    json_dir = os.path.join(out_dir, "json")
+    make_output_dir(json_dir)
+    sc = SCALES[args.scale]
+    runs = plan(sc)
+    elapsed = {}
+    start = time.monotonic()
+    if not args.report_only:
+        estimate(runs, work_dir, args.jobs)
+        for r in runs:
+            t0 = time.monotonic()
+            execute(r, sc, jamode, work_dir, args.jobs)
+            elapsed[r["file"]] = time.monotonic() - t0
+            print(f"  {r['file']}: {elapsed[r['file']]:.0f} s", flush=True)
+    run_seconds = time.monotonic() - start
+
+    present = [r["file"] for r in runs if r["kind"] in ("cj", "sj")
+               and os.path.exists(os.path.join(work_dir, r["file"]))]
+    if not present:
+        raise RuntimeError(f"no CJ or SJ ensembles in {work_dir}")
+    an = Analysis(jamode_json(jamode, ["analyze"] + present, work_dir,
+                              os.path.join(json_dir, "analysis.json")))
+    f2 = fig2_rows(sc, an, runs)
+    plot_fig2(f2, out_dir)
+    f3 = plot_fig3(sc, an, runs, out_dir)
+    f4 = plot_fig4(sc, an, runs, out_dir)
+    write_csv(os.path.join(out_dir, "fig4_fits.csv"),
+              [{k: v for k, v in r.items() if k != "fits"} for r in f4])
+    f5 = fig5_rows(sc, an, runs)
+    plot_fig5(f5, out_dir)
+    ab = do_ab(sc, jamode, work_dir, out_dir, json_dir)
+    ns = do_nullspace(sc, jamode, work_dir, out_dir, json_dir, ab)
+    table = paper_table(sc, args.scale, f2, f3, f4, f5, ab, ns)
+    with open(os.path.join(out_dir, "paper_vs_jamode.md"), "w") as f:
+        f.write(table)
+    print("wrote", os.path.join(out_dir, "paper_vs_jamode.md"))
+    write_csv(os.path.join(out_dir, "timings.csv"), timings_rows(runs, work_dir, elapsed))
+    total = time.monotonic() - start
+    print(f"wall time: {run_seconds:.0f} s running ensembles, {total - run_seconds:.0f} s "
+          f"analysing and drawing, {total:.0f} s in all")
+    print(table)
+
+
+def checked_main():
+    try:
+        main()
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    run_main(checked_main)
