@@ -10,6 +10,7 @@
 // record, which it writes as it arrives (protocols/ensemble.hpp).
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cctype>
@@ -31,10 +32,12 @@
 #include "jamode/io/atomic_file.hpp"
 #include "jamode/io/packing_file.hpp"
 #include "jamode/io/record_bytes.hpp"
+#include "jamode/packing/generate.hpp"
 #include "jamode/protocols/compression.hpp"
 #include "jamode/protocols/ensemble.hpp"
 #include "jamode/protocols/rejam.hpp"
 #include "jamode/protocols/shear.hpp"
+#include "jamode/system/disk_system.hpp"
 
 namespace jamode::cli {
 
@@ -111,6 +114,29 @@ ShearOptions shear_options(const ProtocolArgs& a) {
   return s;
 }
 
+/// The neighbour search needs a box side above twice its cutoff (the largest
+/// diameter plus the skin) for a unique minimum image. Compression and the
+/// shear protocol's preparation may go up to phi_max, so a box too small there
+/// is refused before any packing is run, with the smallest N that works.
+void check_box_fits(const CompressionOptions& c) {
+  const double cutoff = std::max(1.0, c.start.size_ratio) + DiskSystemOptions{}.skin;
+  auto fits = [&](int n) {
+    GenerateOptions g = c.start;
+    g.n_disks = n;
+    return box_side(g, c.phi_max) > 2.0 * cutoff;
+  };
+  if (fits(c.start.n_disks)) return;
+  int n_min = c.start.n_disks;
+  while (!fits(n_min)) n_min += 2;
+  std::ostringstream msg;
+  msg << "--N " << c.start.n_disks << " is too small: at --phi-max " << c.phi_max
+      << " the box side would be " << box_side(c.start, c.phi_max)
+      << ", not above twice the neighbour cutoff " << cutoff
+      << " (the minimum image would not be unique); use --N " << n_min
+      << " or more, or a lower --phi-max";
+  throw ConfigError(msg.str());
+}
+
 void validate(ProtocolArgs& a) {
   const std::set<std::string> known = {"compress", "shear", "A", "B"};
   if (!known.count(a.protocol))
@@ -149,6 +175,7 @@ void validate(ProtocolArgs& a) {
   a.compression.start.mu = a.mu;
   a.compression.start.seed = a.seed;
   named("--N/--mu/--phi0/--dphi/--phi-max", [&] { a.compression.validate(); });
+  if (!from_file) check_box_fits(a.compression);
   if (a.protocol == "shear")
     named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { shear_options(a).validate(); });
   if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
@@ -464,8 +491,11 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     s.compression.start.seed = t.seed;
     return shear_jam(s, relaxer, a.jamming);
   };
+  // A result that run_guarded made from an exception knows no protocol.
   auto finish = [&](const Task& t, const ProtocolResult& r) {
-    return Finished{to_record(r, t.id, t.seed, a.backend.name), r.energy_per_disk};
+    PackingRecord rec = to_record(r, t.id, t.seed, a.backend.name);
+    if (rec.protocol.empty()) rec.protocol = a.protocol;
+    return Finished{std::move(rec), r.energy_per_disk};
   };
   // Under MPI: task bytes in, result bytes out, a task's exception becoming a
   // failed result as in run_tasks.

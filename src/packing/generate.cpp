@@ -35,6 +35,16 @@ void GenerateOptions::validate() const {
     bad("phi", "must be <= 0.7 for random sequential addition (RSA jams near 0.55)", phi);
 }
 
+double box_side(const GenerateOptions& o, double phi) {
+  // The sum of disk_area, term by term in the same order: the same bits.
+  double area = 0.0;
+  for (int i = 0; i < o.n_disks; ++i) {
+    const double s = i < o.n_disks / 2 ? 1.0 : o.size_ratio;
+    area += 0.25 * M_PI * s * s;
+  }
+  return std::sqrt(area / phi);
+}
+
 Packing generate_packing(const GenerateOptions& o) {
   o.validate();
   Packing p;
@@ -45,7 +55,7 @@ Packing generate_packing(const GenerateOptions& o) {
   p.positions.resize(n);
   p.mu = o.mu;
   p.box.gamma = o.gamma;
-  p.box.L = std::sqrt(disk_area(p) / o.phi);
+  p.box.L = box_side(o, o.phi);
 
   Random rng(o.seed);
   const double L = p.box.L;

@@ -377,6 +377,11 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
   const std::vector<Case> cases = {
       {{"--protocol", "stretch"}, "--protocol"},
       {{"--protocol", "compress", "--N", "15"}, "N"},
+      // At phi_max = 0.95 the box of 8 disks is too small for the neighbour
+      // search: refused before any packing runs, with the N that works.
+      {{"--protocol", "compress", "--N", "8"}, "--N 8 is too small"},
+      {{"--protocol", "shear", "--N", "8"}, "use --N 10 or more"},
+      {{"--protocol", "compress", "--N", "8", "--phi-max", "0.9"}, "or a lower --phi-max"},
       {{"--protocol", "compress", "--mu", "-1"}, "--mu"},
       {{"--protocol", "compress", "--count", "0"}, "--count"},
       {{"--protocol", "compress", "--jobs", "0"}, "--jobs"},

@@ -58,4 +58,8 @@ class RsaCapError : public ConfigError {
 /// disk cannot be placed.
 Packing generate_packing(const GenerateOptions& options);
 
+/// The side of the box that options.n_disks disks of generate_packing's
+/// sizes fill to packing fraction `phi`.
+double box_side(const GenerateOptions& options, double phi);
+
 }  // namespace jamode
