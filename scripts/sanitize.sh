@@ -14,10 +14,12 @@ cd "$(dirname "$0")/.."
 build="${1:-build-asan}"
 start=$(date +%s)
 
-# LSan runs at every process exit (the test runner and every jamode the CLI
-# tests start). HDF5, SUNDIALS and the C++ runtime are not instrumented; no
-# leak has been reported inside them so far, so there is no suppression
-# file: a report is either jamode's leak or a new one to look at.
+# LSan runs at every process exit (the test runner, every jamode the CLI
+# tests start, every rank of the MPI tests). HDF5, Open MPI, SUNDIALS and the
+# C++ runtime are not instrumented; the leaks reported inside HDF5 and Open
+# MPI are suppressed by tests/lsan.supp, each entry with what was seen and why
+# it cannot hide a leak of jamode's (the tests set LSAN_OPTIONS to it). Any
+# other report is jamode's leak or a new one to look at.
 export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_order=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 

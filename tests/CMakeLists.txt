@@ -27,15 +27,23 @@ endif()
 # [slow] tests are left to the validation commands. Under the sanitizers,
 # LeakSanitizer reads the suppressions of tests/lsan.supp (leaks inside
 # uninstrumented libraries, each explained there); the jamode processes the
-# CLI tests start inherit the setting.
+# CLI tests start, and the ranks mpiexec starts, inherit the setting. The MPI
+# tests unwind every allocation's stack in full (fast_unwind_on_malloc=0,
+# appended to ASAN_OPTIONS: ASan reads its unwinder flags from there only):
+# Open MPI's libraries have no frame pointers, and only the full stack reaches
+# the MPI_Init_thread frame that their suppression names.
+set(jamode_lsan "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+set(jamode_asan_mpi "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
 if(JAMODE_SANITIZE)
-  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]" PROPERTIES ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+  catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]" PROPERTIES ENVIRONMENT "${jamode_lsan}")
+  catch_discover_tests(jamode_tests TEST_SPEC "[mpi]~[slow]"
+    PROPERTIES LABELS mpi TIMEOUT 300 SKIP_REGULAR_EXPRESSION "jamode-mpi.not.built"
+               ENVIRONMENT "${jamode_lsan}" ENVIRONMENT_MODIFICATION "${jamode_asan_mpi}")
 else()
   catch_discover_tests(jamode_tests TEST_SPEC "~[slow]~[mpi]")
+  catch_discover_tests(jamode_tests TEST_SPEC "[mpi]~[slow]"
+    PROPERTIES LABELS mpi TIMEOUT 300 SKIP_REGULAR_EXPRESSION "jamode-mpi.not.built")
 endif()
-catch_discover_tests(jamode_tests TEST_SPEC "[mpi]~[slow]"
-  PROPERTIES LABELS mpi TIMEOUT 300 SKIP_REGULAR_EXPRESSION "jamode-mpi.not.built")
 
 # The MPI distributor on synthetic tasks, on 3 ranks (2 cores suffice: the
 # ranks mostly wait). Open MPI refuses to start as root unless told, as in
@@ -48,7 +56,10 @@ if(TARGET jamode_mpi)
                    ${MPIEXEC_PREFLAGS} $<TARGET_FILE:jamode_mpi_tests> ${MPIEXEC_POSTFLAGS})
   set_tests_properties(parallel.mpi_ensemble PROPERTIES
     TIMEOUT 120 LABELS mpi
-    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;${jamode_lsan}")
+  if(JAMODE_SANITIZE)
+    set_tests_properties(parallel.mpi_ensemble PROPERTIES ENVIRONMENT_MODIFICATION "${jamode_asan_mpi}")
+  endif()
 endif()
 
 # The fuzz target of the packing reader (tests/fuzz/, option JAMODE_FUZZ):
