@@ -447,8 +447,9 @@ TEST_CASE("SIGKILL at 20 random moments loses at most the packings in progress -
     CHECK(records.size() >= kept);
     kept = records.size();
   }
-  UNSCOPED_INFO(interrupted << " of 20 runs killed mid-run, " << kept
-                            << " of 8 packings done before the last run");
+  // Printed on every run (not only on failure): the figures of the kill test.
+  WARN(interrupted << " of 20 runs killed mid-run (SIGKILL), no finished packing lost, " << kept
+                   << " of 8 packings done before the resuming run");
   CHECK(interrupted >= 12);
   const Run r = jamode_cli(plus(run, {"--out", out}));
   INFO(r.err);
