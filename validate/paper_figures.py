@@ -160,11 +160,14 @@ SCALES = {
 # unjammed); D >= 0.01 guessed upwards from there, as more runs reach gamma_max
 # (validate/results/ensemble_n32: N = 32, D = 0.01, 4.8x with half unjammed). A: a
 # fraction of a second. B (delta_gamma 1e-10): N = 16 measured by the medium
-# scale, N = 32 from ensemble_n32 (105 s), larger N scaled by the CJ ratios.
+# scale (validate/results/paper_figures: 201 s per packing at mu = 0.1, two of
+# the 20 running the 1e5 increments to the strain cap for ~1200 s each; 0.65 s
+# at mu = 0), N = 32 from ensemble_n32 (105 s, no run at the cap), larger N
+# scaled by the CJ ratios.
 TIME_PER_PACKING = {
     "cj": {16: 17.0, 32: 73.0, 64: 323.0, 128: 1700.0},
     "A": {16: 0.05, 32: 0.1, 64: 0.3, 128: 1.0},
-    "B": {16: 15.0, 32: 105.0, 64: 460.0, 128: 2400.0},
+    "B": {16: 200.0, 32: 105.0, 64: 460.0, 128: 2400.0},
 }
 SJ_FACTOR = {0.002: 6.5, 0.005: 6.5, 0.01: 8.0, 0.02: 12.0, 0.04: 14.0}
 
