@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "jamode/core/error.hpp"
 #include "jamode/core/random.hpp"
@@ -35,27 +36,32 @@ void GenerateOptions::validate() const {
     bad("phi", "must be <= 0.7 for random sequential addition (RSA jams near 0.55)", phi);
 }
 
+namespace {
+
+// N/2 small disks (sigma = 1), then the large ones (sigma = size_ratio).
+std::vector<double> bidisperse_diameters(const GenerateOptions& o) {
+  const auto n = static_cast<std::size_t>(o.n_disks);
+  std::vector<double> d(n, 1.0);
+  for (std::size_t i = n / 2; i < n; ++i) d[i] = o.size_ratio;
+  return d;
+}
+
+}  // namespace
+
 double box_side(const GenerateOptions& o, double phi) {
-  // The sum of disk_area, term by term in the same order: the same bits.
-  double area = 0.0;
-  for (int i = 0; i < o.n_disks; ++i) {
-    const double s = i < o.n_disks / 2 ? 1.0 : o.size_ratio;
-    area += 0.25 * M_PI * s * s;
-  }
-  return std::sqrt(area / phi);
+  return std::sqrt(disk_area(bidisperse_diameters(o)) / phi);
 }
 
 Packing generate_packing(const GenerateOptions& o) {
   o.validate();
   Packing p;
   const auto n = static_cast<std::size_t>(o.n_disks);
-  p.diameters.assign(n, 1.0);
-  for (std::size_t i = n / 2; i < n; ++i) p.diameters[i] = o.size_ratio;
+  p.diameters = bidisperse_diameters(o);
   p.angles.assign(n, 0.0);
   p.positions.resize(n);
   p.mu = o.mu;
   p.box.gamma = o.gamma;
-  p.box.L = box_side(o, o.phi);
+  p.box.L = std::sqrt(disk_area(p) / o.phi);
 
   Random rng(o.seed);
   const double L = p.box.L;

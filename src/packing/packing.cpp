@@ -10,11 +10,13 @@
 
 namespace jamode {
 
-double disk_area(const Packing& p) {
+double disk_area(const std::vector<double>& diameters) {
   double area = 0.0;
-  for (double s : p.diameters) area += 0.25 * M_PI * s * s;
+  for (double s : diameters) area += 0.25 * M_PI * s * s;
   return area;
 }
+
+double disk_area(const Packing& p) { return disk_area(p.diameters); }
 
 double packing_fraction(const Packing& p) { return disk_area(p) / p.box.area(); }
 

@@ -44,6 +44,8 @@ double packing_fraction(const Packing& p);
 
 /// Total disk area sum_i pi sigma_i^2 / 4.
 double disk_area(const Packing& p);
+/// Total area of disks with these diameters.
+double disk_area(const std::vector<double>& diameters);
 
 /// Makes the contact list equal to the set of overlapping pairs (r < sigma_ij):
 /// keeps existing contacts that still overlap (with their xi and state), adds
