@@ -56,8 +56,10 @@ add_library(jamode_lib STATIC
   src/system/force_field.cpp
   src/system/disk_system.cpp
   src/system/jacobian.cpp
+  src/system/condensed_newton.cpp
   src/integrate/arkode_integrator.cpp
   src/integrate/cvode_integrator.cpp
+  src/integrate/condensed_solver.cpp
   src/integrate/verlet_integrator.cpp
   src/integrate/euler_integrator.cpp
   src/integrate/discrete_contacts.cpp

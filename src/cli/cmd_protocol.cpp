@@ -65,6 +65,7 @@ struct ProtocolArgs {
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
   double dt = 0.0;  ///< 0: each fixed-step backend's own default
+  std::string newton_matrix = "condensed";
   ModelParams model;
   MinimizerOptions minimizer;
   std::string stop = "strict";
@@ -159,6 +160,7 @@ void validate(ProtocolArgs& a) {
         [&] { a.minimizer.validate(); });
   a.backend.set_tolerances(a.atol, a.rtol);
   a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
+  a.backend.set_newton_matrix(a.newton_matrix);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
   named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window/--return-events", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
@@ -193,6 +195,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["table"] = a.backend.arkode.table;
   p["implicit_table"] = a.backend.arkode.implicit_table;
   p["max_order"] = std::to_string(a.backend.cvode.max_order);
+  p["newton_matrix"] = a.newton_matrix;
   p["event_location"] = a.backend.arkode.sundials_roots ? "sundials" : "jamode";
   p["switch_window"] = std::to_string(a.backend.hybrid.window);
   p["switch_decay"] = exact(a.backend.hybrid.decay);
@@ -762,6 +765,12 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->capture_default_str()
       ->group(g);
   app.add_option("--max-order", a->backend.cvode.max_order, "maximum BDF order (cvode-bdf, erk-bdf)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_option("--newton-matrix", a->newton_matrix,
+                 "Newton systems (arkode-dirk, cvode-bdf, erk-bdf): condensed onto the disk "
+                 "unknowns, or the full I - gamma J (cross-check)")
+      ->check(CLI::IsMember({"condensed", "full"}))
       ->capture_default_str()
       ->group(g);
   add_switch_options(app, a->backend.hybrid, g);

@@ -26,6 +26,7 @@ struct RelaxArgs {
   double rtol = ArkodeOptions{}.rtol;
   double dt = 0.0;  ///< 0: each fixed-step backend's own default
   std::string klu_ordering = "amd";
+  std::string newton_matrix = "condensed";
   double mu = 0.0;
   bool mu_given = false;  // otherwise each packing keeps its own
   bool overwrite = false;
@@ -49,6 +50,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
   a.backend.set_klu_ordering(a.klu_ordering);
+  a.backend.set_newton_matrix(a.newton_matrix);
   a.backend.validate();
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
@@ -67,6 +69,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["atol"] = exact(a.atol);
   header.parameters["rtol"] = exact(a.rtol);
   header.parameters["klu_ordering"] = a.klu_ordering;
+  header.parameters["newton_matrix"] = a.newton_matrix;
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
   // Append mode: each packing is flushed when done, so a killed run keeps
@@ -123,6 +126,11 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--klu-ordering", a->klu_ordering,
                   "KLU fill-reducing ordering (arkode-dirk, cvode-bdf, erk-bdf)")
       ->check(CLI::IsMember({"amd", "colamd", "natural"}))
+      ->capture_default_str();
+  cmd->add_option("--newton-matrix", a->newton_matrix,
+                  "Newton systems (arkode-dirk, cvode-bdf, erk-bdf): condensed onto the disk "
+                  "unknowns, or the full I - gamma J (cross-check)")
+      ->check(CLI::IsMember({"condensed", "full"}))
       ->capture_default_str();
   cmd->add_option("--table", a->backend.arkode.table, "ARKODE explicit table (arkode-erk)")
       ->check(CLI::IsMember(arkode_erk_tables()))

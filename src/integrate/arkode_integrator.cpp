@@ -14,6 +14,7 @@
 
 #include "jamode/core/error.hpp"
 #include "jamode/system/jacobian.hpp"
+#include "condensed_solver.hpp"
 
 namespace jamode {
 
@@ -101,12 +102,14 @@ struct ArkodeIntegrator::Handles {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   std::unique_ptr<Jacobian> jacobian;
+  std::unique_ptr<CondensedSolver> condensed;  // instead of A, LS, jacobian
   ~Handles() { clear(); }
   void clear_linear_solver() {
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     LS = nullptr;
     A = nullptr;
+    condensed.reset();
   }
   void clear() {
     if (mem) erk ? ERKStepFree(&mem) : ARKStepFree(&mem);
@@ -149,6 +152,20 @@ struct ArkodeIntegrator::Callbacks {
       self->h_->jacobian->write_csr(SUNSparseMatrix_IndexPointers(J),
                                     SUNSparseMatrix_IndexValues(J), SUNSparseMatrix_Data(J), t,
                                     N_VGetArrayPointer(y));
+      return 0;
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int linsys(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, SUNMatrix /*M*/,
+                    sunbooleantype jok, sunbooleantype* jcur, sunrealtype gamma, void* data,
+                    N_Vector, N_Vector, N_Vector) {
+    auto* self = static_cast<ArkodeIntegrator*>(data);
+    try {
+      const bool evaluated = self->h_->condensed->linsys(t, N_VGetArrayPointer(y), A, jok, gamma);
+      if (evaluated) ++self->jac_evals_;
+      *jcur = evaluated ? SUNTRUE : SUNFALSE;
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -283,6 +300,17 @@ void ArkodeIntegrator::initialize(DiskSystem& system, double t0) {
 
 void ArkodeIntegrator::attach_linear_solver(bool rebuild) {
   if (!options_.implicit) return;
+  if (options_.condensed_newton) {
+    if (rebuild) h_->clear_linear_solver();
+    if (!h_->condensed)
+      h_->condensed = std::make_unique<CondensedSolver>(h_->context, options_.klu_ordering);
+    if (h_->condensed->update(*system_) || rebuild) {
+      check(ARKStepSetLinearSolver(h_->mem, h_->condensed->solver(), h_->condensed->matrix()),
+            "ARKStepSetLinearSolver");
+      check(ARKStepSetLinSysFn(h_->mem, &Callbacks::linsys), "ARKStepSetLinSysFn");
+    }
+    return;
+  }
   auto jacobian = std::make_unique<Jacobian>(*system_);
   // Keep the KLU objects (and KLU's symbolic analysis) while the pattern holds.
   rebuild = rebuild || !h_->jacobian || jacobian->pattern() != h_->jacobian->pattern();
@@ -303,8 +331,10 @@ void ArkodeIntegrator::restart(bool size_changed) {
   // ARKStepReset does not initialise a newly attached linear solver (its
   // RESET_INIT path skips it), so an implicit method whose Jacobian pattern
   // changed goes through Resize even at the same size.
-  if (!size_changed && options_.implicit && h_->jacobian &&
-      Jacobian(*system_).pattern() != h_->jacobian->pattern())
+  if (!size_changed && options_.implicit &&
+      (options_.condensed_newton
+           ? h_->condensed && h_->condensed->pattern_differs(*system_)
+           : h_->jacobian && Jacobian(*system_).pattern() != h_->jacobian->pattern()))
     size_changed = true;
   if (size_changed) {
     N_Vector y = N_VNew_Serial(static_cast<sunindextype>(system_->size()), h_->context);

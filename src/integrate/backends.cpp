@@ -41,6 +41,12 @@ void BackendOptions::set_klu_ordering(const std::string& ordering) {
   arkode.klu_ordering = static_cast<int>(o);
 }
 
+void BackendOptions::set_newton_matrix(const std::string& matrix) {
+  if (matrix != "condensed" && matrix != "full")
+    throw ConfigError("Newton matrix '" + matrix + "' is not one of: condensed, full");
+  cvode.condensed_newton = arkode.condensed_newton = matrix == "condensed";
+}
+
 Dynamics dynamics_of(const BackendOptions& options) {
   return options.name == "verlet" || options.name == "fire" ? Dynamics::inertial
                                                             : Dynamics::overdamped;

@@ -13,6 +13,7 @@
 
 #include "jamode/core/error.hpp"
 #include "jamode/system/jacobian.hpp"
+#include "condensed_solver.hpp"
 
 namespace jamode {
 
@@ -35,12 +36,14 @@ struct CvodeIntegrator::Handles {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   std::unique_ptr<Jacobian> jacobian;
+  std::unique_ptr<CondensedSolver> condensed;  // instead of A, LS, jacobian
   ~Handles() { clear(); }
   void clear_linear_solver() {
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     LS = nullptr;
     A = nullptr;
+    condensed.reset();
   }
   void clear() {
     if (mem) CVodeFree(&mem);
@@ -82,6 +85,20 @@ struct CvodeIntegrator::Callbacks {
       self->h_->jacobian->write_csr(SUNSparseMatrix_IndexPointers(J),
                                     SUNSparseMatrix_IndexValues(J), SUNSparseMatrix_Data(J), t,
                                     N_VGetArrayPointer(y));
+      return 0;
+    } catch (...) {
+      self->pending_ = std::current_exception();
+      return -1;
+    }
+  }
+  static int linsys(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, sunbooleantype jok,
+                    sunbooleantype* jcur, sunrealtype gamma, void* data, N_Vector, N_Vector,
+                    N_Vector) {
+    auto* self = static_cast<CvodeIntegrator*>(data);
+    try {
+      const bool evaluated = self->h_->condensed->linsys(t, N_VGetArrayPointer(y), A, jok, gamma);
+      if (evaluated) ++self->jac_evals_;
+      *jcur = evaluated ? SUNTRUE : SUNFALSE;
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -163,6 +180,17 @@ void CvodeIntegrator::set_roots() {
 
 void CvodeIntegrator::attach_linear_solver(bool pattern_changed) {
   const auto n = static_cast<sunindextype>(system_->size());
+  if (options_.condensed_newton) {
+    if (!h_->condensed)
+      h_->condensed =
+          std::make_unique<CondensedSolver>(h_->context, static_cast<int>(options_.ordering));
+    if (h_->condensed->update(*system_) || pattern_changed) {
+      check(CVodeSetLinearSolver(h_->mem, h_->condensed->solver(), h_->condensed->matrix()),
+            "CVodeSetLinearSolver");
+      check(CVodeSetLinSysFn(h_->mem, &Callbacks::linsys), "CVodeSetLinSysFn");
+    }
+    return;
+  }
   if (pattern_changed || !h_->A) {
     h_->clear_linear_solver();
     h_->A = SUNSparseMatrix(n, n, static_cast<sunindextype>(h_->jacobian->nnz()), CSR_MAT,
@@ -197,7 +225,7 @@ void CvodeIntegrator::create() {
   check(CVodeSVtolerances(h_->mem, options_.rtol, h_->abstol), "CVodeSVtolerances");
   check(CVodeSetMaxOrd(h_->mem, options_.max_order), "CVodeSetMaxOrd");
   if (options_.max_step > 0) check(CVodeSetMaxStep(h_->mem, options_.max_step), "CVodeSetMaxStep");
-  h_->jacobian = std::make_unique<Jacobian>(*system_);
+  if (!options_.condensed_newton) h_->jacobian = std::make_unique<Jacobian>(*system_);
   attach_linear_solver(true);
   set_roots();
 }
@@ -210,9 +238,12 @@ void CvodeIntegrator::reinitialize() {
   system_->pack_state(N_VGetArrayPointer(h_->y));
   check(CVodeReInit(h_->mem, t_, h_->y), "CVodeReInit");
   if (h > 0) check(CVodeSetInitStep(h_->mem, h), "CVodeSetInitStep");
-  auto jacobian = std::make_unique<Jacobian>(*system_);
-  const bool changed = jacobian->pattern() != h_->jacobian->pattern();
-  h_->jacobian = std::move(jacobian);
+  bool changed = false;  // the condensed solver finds out itself
+  if (!options_.condensed_newton) {
+    auto jacobian = std::make_unique<Jacobian>(*system_);
+    changed = jacobian->pattern() != h_->jacobian->pattern();
+    h_->jacobian = std::move(jacobian);
+  }
   attach_linear_solver(changed);
   set_roots();
 }

@@ -20,42 +20,45 @@ std::int64_t offset_of(const std::vector<std::int64_t>& row, std::int64_t col) {
 
 }  // namespace
 
-Jacobian::Jacobian(const DiskSystem& system) {
+ModeSnapshot::ModeSnapshot(const DiskSystem& system) {
   if (system.inertial())
     throw ConfigError("Jacobian: only the overdamped model is supported (got dynamics = inertial)");
   const Packing& p = system.packing();
-  box_ = p.box;
-  diameters_ = p.diameters;
-  contacts_ = p.contacts;
-  law_ = system.law();
-  drag_ = system.model().drag;
-  n_disks_ = system.n_disks();
-  dof_ = system.dof_per_disk();
-  frictional_ = system.frictional();
-  assert(dof_ == (frictional_ ? 3u : 2u));
-  const std::size_t nc = contacts_.size();
-  slip_sign_.assign(nc, 1.0);
-  if (frictional_)
-    for (std::size_t c = 0; c < nc; ++c) slip_sign_[c] = system.slip_sign(c);
-  inv_rot_drag_.resize(n_disks_);
-  for (std::size_t i = 0; i < n_disks_; ++i)
-    inv_rot_drag_[i] = 1.0 / system.model().rotational_drag(diameters_[i]);
-  drives_ = system.options().drives;
-  drive_of_.assign(n_disks_, -1);
-  for (std::size_t k = 0; k < drives_.size(); ++k) drive_of_[drives_[k].disk] = static_cast<int>(k);
+  box = p.box;
+  diameters = p.diameters;
+  contacts = p.contacts;
+  law = system.law();
+  drag = system.model().drag;
+  n_disks = system.n_disks();
+  dof = system.dof_per_disk();
+  frictional = system.frictional();
+  assert(dof == (frictional ? 3u : 2u));
+  const std::size_t nc = contacts.size();
+  slip_sign.assign(nc, 1.0);
+  if (frictional)
+    for (std::size_t c = 0; c < nc; ++c) slip_sign[c] = system.slip_sign(c);
+  inv_rot_drag.resize(n_disks);
+  for (std::size_t i = 0; i < n_disks; ++i)
+    inv_rot_drag[i] = 1.0 / system.model().rotational_drag(diameters[i]);
+  drives = system.options().drives;
+  drive_of.assign(n_disks, -1);
+  for (std::size_t k = 0; k < drives.size(); ++k) drive_of[drives[k].disk] = static_cast<int>(k);
+}
 
+Jacobian::Jacobian(const DiskSystem& system) : mode_(system) {
+  const std::size_t nc = mode_.contacts.size();
   // Columns of row x_i: positions of i and of its contact partners, then the
   // stretches of its contacts (all xi columns come after all disk columns).
-  std::vector<std::vector<std::pair<std::int32_t, std::size_t>>> adjacency(n_disks_);
+  std::vector<std::vector<std::pair<std::int32_t, std::size_t>>> adjacency(mode_.n_disks);
   for (std::size_t c = 0; c < nc; ++c) {
-    adjacency[contacts_[c].i].emplace_back(contacts_[c].j, c);
-    adjacency[contacts_[c].j].emplace_back(contacts_[c].i, c);
+    adjacency[mode_.contacts[c].i].emplace_back(mode_.contacts[c].j, c);
+    adjacency[mode_.contacts[c].j].emplace_back(mode_.contacts[c].i, c);
   }
-  const auto xi_col = [&](std::size_t c) { return static_cast<std::int64_t>(n_disks_ * dof_ + c); };
-  std::vector<std::vector<std::int64_t>> x_row(n_disks_);
+  const auto xi_col = [&](std::size_t c) { return static_cast<std::int64_t>(mode_.n_disks * mode_.dof + c); };
+  std::vector<std::vector<std::int64_t>> x_row(mode_.n_disks);
   std::vector<std::int32_t> disks;
   std::vector<std::size_t> own_contacts;
-  for (std::size_t i = 0; i < n_disks_; ++i) {
+  for (std::size_t i = 0; i < mode_.n_disks; ++i) {
     disks.assign(1, static_cast<std::int32_t>(i));
     own_contacts.clear();
     for (const auto& [k, c] : adjacency[i]) {
@@ -66,10 +69,10 @@ Jacobian::Jacobian(const DiskSystem& system) {
     std::sort(own_contacts.begin(), own_contacts.end());
     auto& row = x_row[i];
     for (const std::int32_t k : disks) {
-      row.push_back(static_cast<std::int64_t>(k * dof_));
-      row.push_back(static_cast<std::int64_t>(k * dof_ + 1));
+      row.push_back(static_cast<std::int64_t>(k * mode_.dof));
+      row.push_back(static_cast<std::int64_t>(k * mode_.dof + 1));
     }
-    if (frictional_)
+    if (mode_.frictional)
       for (const std::size_t c : own_contacts) row.push_back(xi_col(c));
   }
 
@@ -77,18 +80,18 @@ Jacobian::Jacobian(const DiskSystem& system) {
   auto& row_ptr = pattern_.row_ptr;
   auto& cols = pattern_.col_index;
   std::size_t xi_rows_bound = 0;  // sum over contacts of the two x-row lengths
-  if (frictional_)
-    for (const auto& c : contacts_) xi_rows_bound += x_row[c.i].size() + x_row[c.j].size();
+  if (mode_.frictional)
+    for (const auto& c : mode_.contacts) xi_rows_bound += x_row[c.i].size() + x_row[c.j].size();
   std::size_t disk_nnz = 0;
-  for (const auto& row : x_row) disk_nnz += dof_ * row.size() + (frictional_ ? 1 : 0);
+  for (const auto& row : x_row) disk_nnz += mode_.dof * row.size() + (mode_.frictional ? 1 : 0);
   cols.reserve(disk_nnz + xi_rows_bound);
   xi_map_.reserve(xi_rows_bound);
   row_ptr.reserve(system.size() + 1);
   row_ptr.assign(1, 0);
-  disk_row_start_.resize(n_disks_);
-  disk_row_len_.resize(n_disks_);
-  theta_slot_.assign(n_disks_, -1);
-  for (std::size_t i = 0; i < n_disks_; ++i) {
+  disk_row_start_.resize(mode_.n_disks);
+  disk_row_len_.resize(mode_.n_disks);
+  theta_slot_.assign(mode_.n_disks, -1);
+  for (std::size_t i = 0; i < mode_.n_disks; ++i) {
     const auto& row = x_row[i];
     disk_row_start_[i] = static_cast<std::int64_t>(cols.size());
     disk_row_len_[i] = static_cast<std::int64_t>(row.size());
@@ -96,8 +99,8 @@ Jacobian::Jacobian(const DiskSystem& system) {
       cols.insert(cols.end(), row.begin(), row.end());
       row_ptr.push_back(static_cast<std::int64_t>(cols.size()));
     }
-    if (frictional_) {
-      const auto theta = static_cast<std::int64_t>(i * dof_ + 2);
+    if (mode_.frictional) {
+      const auto theta = static_cast<std::int64_t>(i * mode_.dof + 2);
       const std::int64_t slot = offset_of(row, theta - 2) + 2;  // right after y_i
       theta_slot_[i] = slot;
       cols.insert(cols.end(), row.begin(), row.begin() + slot);
@@ -109,26 +112,26 @@ Jacobian::Jacobian(const DiskSystem& system) {
 
   slots_.resize(nc);
   for (std::size_t c = 0; c < nc; ++c) {
-    const std::int32_t i = contacts_[c].i, j = contacts_[c].j;
+    const std::int32_t i = mode_.contacts[c].i, j = mode_.contacts[c].j;
     ContactSlots& s = slots_[c];
     s.i = i;
     s.j = j;
-    s.i_self = offset_of(x_row[i], i * static_cast<std::int64_t>(dof_));
-    s.i_other = offset_of(x_row[i], j * static_cast<std::int64_t>(dof_));
-    s.j_self = offset_of(x_row[j], j * static_cast<std::int64_t>(dof_));
-    s.j_other = offset_of(x_row[j], i * static_cast<std::int64_t>(dof_));
-    s.i_xi = frictional_ ? offset_of(x_row[i], xi_col(c)) : -1;
-    s.j_xi = frictional_ ? offset_of(x_row[j], xi_col(c)) : -1;
+    s.i_self = offset_of(x_row[i], i * static_cast<std::int64_t>(mode_.dof));
+    s.i_other = offset_of(x_row[i], j * static_cast<std::int64_t>(mode_.dof));
+    s.j_self = offset_of(x_row[j], j * static_cast<std::int64_t>(mode_.dof));
+    s.j_other = offset_of(x_row[j], i * static_cast<std::int64_t>(mode_.dof));
+    s.i_xi = mode_.frictional ? offset_of(x_row[i], xi_col(c)) : -1;
+    s.j_xi = mode_.frictional ? offset_of(x_row[j], xi_col(c)) : -1;
     s.xi_row_map = -1;
   }
 
   // Rows xi_c: the union of the x rows of i and j, with the map from each of
   // their entries to the entry of the same column in row xi_c.
-  if (frictional_) {
+  if (mode_.frictional) {
     std::vector<std::int64_t> merged;
     for (std::size_t c = 0; c < nc; ++c) {
-      const auto& ri = x_row[contacts_[c].i];
-      const auto& rj = x_row[contacts_[c].j];
+      const auto& ri = x_row[mode_.contacts[c].i];
+      const auto& rj = x_row[mode_.contacts[c].j];
       merged.clear();
       std::set_union(ri.begin(), ri.end(), rj.begin(), rj.end(), std::back_inserter(merged));
       const auto start = static_cast<std::int64_t>(cols.size());
@@ -142,8 +145,8 @@ Jacobian::Jacobian(const DiskSystem& system) {
   assert(pattern_.n_rows() == system.size());
 
   scratch_.resize(nc);
-  velocity_.resize(n_disks_);
-  spin_.resize(n_disks_);
+  velocity_.resize(mode_.n_disks);
+  spin_.resize(mode_.n_disks);
 }
 
 std::int64_t Jacobian::disk_row_index(std::size_t i, int component, std::int64_t offset) const {
@@ -154,42 +157,42 @@ std::int64_t Jacobian::disk_row_index(std::size_t i, int component, std::int64_t
 }
 
 void Jacobian::evaluate(double t, const double* y, double* values) const {
-  const std::size_t nc = contacts_.size();
-  const double k_n = law_.k_normal;
-  const double k_t = law_.k_tangential;
+  const std::size_t nc = mode_.contacts.size();
+  const double k_n = mode_.law.k_normal;
+  const double k_t = mode_.law.k_tangential;
 
   // Forces, torques and the overdamped velocities at y (as DiskSystem::rhs).
   std::fill(velocity_.begin(), velocity_.end(), Vec2{});
   std::fill(spin_.begin(), spin_.end(), 0.0);
   for_each_contact(
-      box_, diameters_, contacts_, law_,
+      mode_.box, mode_.diameters, mode_.contacts, mode_.law,
       [&](std::int32_t i) {
-        return Vec2{y[static_cast<std::size_t>(i) * dof_], y[static_cast<std::size_t>(i) * dof_ + 1]};
+        return Vec2{y[static_cast<std::size_t>(i) * mode_.dof], y[static_cast<std::size_t>(i) * mode_.dof + 1]};
       },
-      [&](std::size_t c) { return frictional_ ? y[n_disks_ * dof_ + c] : 0.0; },
+      [&](std::size_t c) { return mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0; },
       [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
           const PairForce& f) {
-        scratch_[c] = ContactScratch{g, f.fn, frictional_ ? y[n_disks_ * dof_ + c] : 0.0};
+        scratch_[c] = ContactScratch{g, f.fn, mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0};
         velocity_[i] += f.force_i;
         velocity_[j] -= f.force_i;
         spin_[i] += f.torque;
         spin_[j] += f.torque;
       });
-  for (std::size_t i = 0; i < n_disks_; ++i) {
-    if (drive_of_[i] >= 0) {
-      const Drive& d = drives_[drive_of_[i]];
+  for (std::size_t i = 0; i < mode_.n_disks; ++i) {
+    if (mode_.drive_of[i] >= 0) {
+      const Drive& d = mode_.drives[mode_.drive_of[i]];
       velocity_[i] = d.velocity(t);
       spin_[i] = d.spin ? d.spin(t) : 0.0;
     } else {
-      velocity_[i] = (1.0 / drag_) * velocity_[i];
-      spin_[i] *= inv_rot_drag_[i];
+      velocity_[i] = (1.0 / mode_.drag) * velocity_[i];
+      spin_[i] *= mode_.inv_rot_drag[i];
     }
   }
 
   std::fill(values, values + pattern_.nnz(), 0.0);
 
   // Velocity rows of every disk: contact c adds A_c/b_n etc. (header formulas).
-  const double inv_drag = 1.0 / drag_;
+  const double inv_drag = 1.0 / mode_.drag;
   for (std::size_t c = 0; c < nc; ++c) {
     const ContactScratch& s = scratch_[c];
     const ContactSlots& slot = slots_[c];
@@ -210,7 +213,7 @@ void Jacobian::evaluate(double t, const double* y, double* values) const {
     const std::pair<std::int32_t, double> ends[2] = {{slot.i, 1.0}, {slot.j, -1.0}};
     for (const auto& [disk, sign] : ends) {
       const auto k = static_cast<std::size_t>(disk);
-      if (drive_of_[k] >= 0) continue;
+      if (mode_.drive_of[k] >= 0) continue;
       const std::int64_t self = sign > 0 ? slot.i_self : slot.j_self;
       const std::int64_t other = sign > 0 ? slot.i_other : slot.j_other;
       double* rx = values + disk_row_index(k, 0, 0);
@@ -223,11 +226,11 @@ void Jacobian::evaluate(double t, const double* y, double* values) const {
       ry[self + 1] += ayy;
       ry[other] -= ayx;
       ry[other + 1] -= ayy;
-      if (!frictional_) continue;
+      if (!mode_.frictional) continue;
       const std::int64_t xi = sign > 0 ? slot.i_xi : slot.j_xi;
       rx[xi] += sign * bx;
       ry[xi] += sign * by;
-      const double ar = a_coef * inv_rot_drag_[k];
+      const double ar = a_coef * mode_.inv_rot_drag[k];
       // theta row: d/dr_i = +a, d/dr_j = -a for both disks (tau_c is shared).
       const std::int64_t col_i = sign > 0 ? self : other;
       const std::int64_t col_j = sign > 0 ? other : self;
@@ -235,14 +238,14 @@ void Jacobian::evaluate(double t, const double* y, double* values) const {
       values[disk_row_index(k, 2, col_i + 1)] += ar * n.y;
       values[disk_row_index(k, 2, col_j)] -= ar * n.x;
       values[disk_row_index(k, 2, col_j + 1)] -= ar * n.y;
-      values[disk_row_index(k, 2, xi)] += e * inv_rot_drag_[k];
+      values[disk_row_index(k, 2, xi)] += e * mode_.inv_rot_drag[k];
     }
   }
-  if (!frictional_) return;
+  if (!mode_.frictional) return;
 
   // Rows xi_c: a combination of the velocity rows of i and j plus a geometric
   // term on the columns of r_i (+) and r_j (-).
-  const double mu_kt = law_.mu / k_t;
+  const double mu_kt = mode_.law.mu / k_t;
   for (std::size_t c = 0; c < nc; ++c) {
     const ContactScratch& s = scratch_[c];
     const ContactSlots& slot = slots_[c];
@@ -250,8 +253,8 @@ void Jacobian::evaluate(double t, const double* y, double* values) const {
     const Vec2 u = velocity_[slot.i] - velocity_[slot.j];
     double coef_i[3], coef_j[3];
     Vec2 geometric;
-    if (contacts_[c].sliding) {
-      const double k = slip_sign_[c] * mu_kt * (-k_n / s.g.sigma_ij);
+    if (mode_.contacts[c].sliding) {
+      const double k = mode_.slip_sign[c] * mu_kt * (-k_n / s.g.sigma_ij);
       coef_i[0] = k * n.x, coef_i[1] = k * n.y, coef_i[2] = 0.0;
       coef_j[0] = -k * n.x, coef_j[1] = -k * n.y, coef_j[2] = 0.0;
       geometric = (k * dot(u, tg) / s.g.r) * tg;

@@ -38,8 +38,10 @@ inline std::vector<std::string> engine_backends() { return {"arkode-erk", "erk-b
 /// Every overdamped backend: the relaxation and statistics bodies run on all.
 /// ("verlet" runs the inertial model with discrete contact updates and has
 /// its own tests in test_verlet.cpp.)
+/// "cvode-bdf-full" and "arkode-dirk-full" factor the full Newton matrix
+/// I - gamma J instead of the condensed one (the default; condensed_newton.hpp).
 inline std::vector<std::string> relaxation_backends() {
-  return {"arkode-erk", "arkode-dirk", "cvode-bdf", "erk-bdf"};
+  return {"arkode-erk", "arkode-dirk", "arkode-dirk-full", "cvode-bdf", "cvode-bdf-full", "erk-bdf"};
 }
 
 /// Accuracy knobs common to every backend. Adaptive backends read atol/rtol;
@@ -73,16 +75,18 @@ inline std::unique_ptr<Integrator> make_backend(const std::string& name,
     o.max_step = tol.max_step;
     return std::make_unique<ArkodeIntegrator>(o);
   }
-  if (name == "arkode-dirk") {
+  if (name == "arkode-dirk" || name == "arkode-dirk-full") {
     ArkodeOptions o;  // ARK324L2SA DIRK 3(2)
     o.implicit = true;
+    o.condensed_newton = name == "arkode-dirk";
     o.atol = tol.atol;
     o.rtol = tol.rtol;
     o.max_step = tol.max_step;
     return std::make_unique<ArkodeIntegrator>(o);
   }
-  if (name == "cvode-bdf") {
+  if (name == "cvode-bdf" || name == "cvode-bdf-full") {
     CvodeOptions o;
+    o.condensed_newton = name == "cvode-bdf";
     o.atol = tol.atol;
     o.rtol = tol.rtol;
     o.max_step = tol.max_step;

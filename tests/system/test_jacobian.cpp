@@ -18,12 +18,15 @@
 #include <vector>
 
 #include "support.hpp"
+#include "system_fixtures.hpp"
 #include "jamode/core/error.hpp"
 #include "jamode/core/random.hpp"
 #include "jamode/system/disk_system.hpp"
 #include "jamode/system/jacobian.hpp"
 
 using namespace jamode;
+using test::Friction;
+using test::make_system;
 using Catch::Matchers::WithinAbs;
 
 namespace {
@@ -71,25 +74,6 @@ bool in_pattern(const SparsePattern& p, std::size_t row, std::int64_t col) {
   const auto* b = p.col_index.data() + p.row_ptr[row];
   const auto* e = p.col_index.data() + p.row_ptr[row + 1];
   return std::binary_search(b, e, col);
-}
-
-enum class Friction { none, sticking, mixed };
-
-/// A random packing in the requested mode. `mixed` puts every stretch exactly
-/// on the Coulomb cone; normalize_modes (in the constructor) then lets the
-/// contacts moving outward slide and puts the others just inside.
-DiskSystem make_system(int n_disks, double gamma, Friction friction, std::uint64_t seed,
-                       const DiskSystemOptions& options = {}) {
-  const double mu = friction == Friction::none ? 0.0 : 0.5;
-  Packing p = test::random_packing(n_disks, 0.86, seed, mu, gamma);
-  const ModelParams model;
-  if (friction == Friction::mixed)
-    for (auto& c : p.contacts) {
-      const double r = norm(p.box.separation(p.positions[c.i], p.positions[c.j]));
-      const double fn = model.k_normal * (1.0 - r / p.mean_diameter(c.i, c.j));
-      c.xi = (c.xi >= 0.0 ? 1.0 : -1.0) * mu * fn / model.k_tangential;
-    }
-  return DiskSystem(std::move(p), model, options);
 }
 
 struct Comparison {

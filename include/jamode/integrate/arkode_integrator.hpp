@@ -39,6 +39,9 @@ struct ArkodeOptions {
   std::string table = "ARKODE_DORMAND_PRINCE_7_4_5";  ///< ERK table name
   std::string implicit_table = "ARKODE_ARK324L2SA_DIRK_4_2_3";  ///< DIRK table name
   int klu_ordering = 0;                                ///< 0 AMD, 1 COLAMD, 2 natural
+  /// DIRK: solve the Newton systems condensed onto the disk unknowns
+  /// (system/condensed_newton.hpp) instead of factoring the full I - gamma J.
+  bool condensed_newton = true;
   double rtol = 0.0;
   double atol = 1e-12;
   double initial_step = 1e-2;  ///< avoids h0 collapse at zero components (xi = 0)

@@ -36,6 +36,9 @@ struct BackendOptions {
   void set_time_step(double dt) { verlet.dt = euler.dt = dt; }
   /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".
   void set_klu_ordering(const std::string& ordering);
+  /// Newton systems of the implicit backends: "condensed" onto the disk
+  /// unknowns (the default; system/condensed_newton.hpp) or "full".
+  void set_newton_matrix(const std::string& matrix);
   /// The absolute tolerance of the selected backend (0 for fixed-step ones).
   double atol() const;
   void validate() const;

@@ -43,6 +43,9 @@ struct CvodeOptions {
   KluOrdering ordering = KluOrdering::amd;
   /// Locate events with CVODE's root finder instead of jamode's EventLocator.
   bool sundials_roots = false;
+  /// Solve the Newton systems condensed onto the disk unknowns
+  /// (system/condensed_newton.hpp) instead of factoring the full I - gamma J.
+  bool condensed_newton = true;
   void validate() const;
 };
 

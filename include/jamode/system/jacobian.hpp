@@ -70,6 +70,24 @@ struct SparsePattern {
   friend bool operator!=(const SparsePattern& a, const SparsePattern& b) { return !(a == b); }
 };
 
+/// What a linearisation needs of a DiskSystem's current mode, copied: a
+/// Jacobian is a snapshot, valid until the next event or strain step.
+struct ModeSnapshot {
+  /// Throws ConfigError for the inertial model.
+  explicit ModeSnapshot(const DiskSystem& system);
+  Box box;
+  std::vector<double> diameters;
+  std::vector<Contact> contacts;
+  std::vector<double> slip_sign;  ///< s of each contact (1 when frictionless)
+  ContactLaw law;
+  double drag = 1.0;
+  std::vector<double> inv_rot_drag;
+  std::vector<Drive> drives;
+  std::vector<int> drive_of;  ///< index into drives, or -1
+  std::size_t n_disks = 0, dof = 2;
+  bool frictional = false;
+};
+
 class Jacobian {
  public:
   /// Snapshot of `system`'s current mode. Throws ConfigError for the inertial model.
@@ -107,18 +125,7 @@ class Jacobian {
   std::int64_t disk_row_index(std::size_t i, int component, std::int64_t offset) const;
 
   SparsePattern pattern_;
-  // snapshot of the mode
-  Box box_;
-  std::vector<double> diameters_;
-  std::vector<Contact> contacts_;
-  std::vector<double> slip_sign_;
-  ContactLaw law_;
-  double drag_ = 1.0;
-  std::vector<double> inv_rot_drag_;
-  std::vector<Drive> drives_;
-  std::vector<int> drive_of_;
-  std::size_t n_disks_ = 0, dof_ = 2;
-  bool frictional_ = false;
+  ModeSnapshot mode_;
 
   std::vector<std::int64_t> disk_row_start_;  // value index of row x_i
   std::vector<std::int64_t> disk_row_len_;    // entries in row x_i (= row y_i)
