@@ -7,7 +7,8 @@
 // mu = 0 and 0.1, phi = 0.86 (or a list with --phi, e.g. 0.86,0.845),
 // uniform random (overlapping) positions from seed 1. Models: overdamped for
 // arkode-erk, erk-bdf (the default), arkode-dirk, cvode-bdf (atol 1e-8,
-// 1e-10, 1e-12) and euler (fixed-step overdamped Euler, the classic
+// 1e-10, 1e-12; the three implicit ones also at 1e-12 with the full Newton
+// matrix instead of the condensed one, as METHOD-full) and euler (fixed-step overdamped Euler, the classic
 // overdamped DEM; dt 0.1, 0.02, 0.004); the inertial model with a small mass
 // for verlet (whose m -> 0 limit is the overdamped flow; dt and m swept);
 // FIRE (a fast mode, not the protocol's dynamics) for the cost baseline.
@@ -183,6 +184,16 @@ int main(int argc, char** argv) {
             b.set_tolerances(atol, 0.0);
             runs.push_back({name, fmt("atol=%.0e", atol), run(start, b, 1.0, options)});
           }
+        // The implicit backends at the default atol with the full Newton
+        // matrix I - gamma J instead of the condensed one, side by side.
+        for (const char* name : {"erk-bdf", "arkode-dirk", "cvode-bdf"}) {
+          if (!wanted(name) && !wanted(std::string(name) + "-full")) continue;
+          BackendOptions b;
+          b.name = name;
+          b.set_tolerances(1e-12, 0.0);
+          b.set_newton_matrix("full");
+          runs.push_back({std::string(name) + "-full", "atol=1e-12", run(start, b, 1.0, options)});
+        }
         if (wanted("fire")) {
           BackendOptions b;
           b.name = "fire";
