@@ -1,6 +1,7 @@
 // Protocol benchmark (issue: jamming protocols): time per compression-jammed
 // packing with the faithful default (erk-bdf, strict rule), with FIRE (the
-// labelled fast mode, strict rule) and with the velocity-Verlet reference at
+// labelled fast mode, strict rule), with the default on the full Newton
+// matrix (erk-bdf-full, the path before the condensed one) and with the velocity-Verlet reference at
 // the paper's settings (m = b_n = 1, dt = 0.05, K_max < 1e-20), side by side
 // on the same seeds in one run.
 //
@@ -84,6 +85,13 @@ int main(int argc, char** argv) {
 
   std::vector<Method> methods;
   methods.push_back({"erk-bdf", BackendOptions{}, StopRule::strict});
+  {
+    // The default with the full Newton matrix I - gamma J in its BDF phases
+    // instead of the condensed one (docs/ENGINE.md).
+    BackendOptions b;
+    b.set_newton_matrix("full");
+    methods.push_back({"erk-bdf-full", b, StopRule::strict});
+  }
   {
     BackendOptions b;
     b.name = "fire";

@@ -22,7 +22,7 @@
 //
 // Usage: bench_relax [--full] [--sizes N,...] [--phi P,...] [--mu M,...]
 //                    [--atols A,...] [--rule strict|paper|both]
-//                    [--force-tol T] [--only METHOD] [--csv FILE]
+//                    [--force-tol T] [--only METHOD,...] [--csv FILE]
 // --mu (default 0,0.1) picks the friction coefficients; --atols (default
 // 1e-8,1e-10,1e-12) the tolerance sweep of the adaptive backends. Every run
 // reports Delta r and Delta Sigma_hat_xy from the reference.
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: bench_relax [--full] [--sizes N,N,...] [--phi P,P,...] "
                  "[--mu M,M,...] [--atols A,A,...] [--rule strict|paper|both] [--force-tol T] "
-                 "[--only METHOD] [--csv FILE]\n");
+                 "[--only METHOD,...] [--csv FILE]\n");
     return 2;
   };
   auto list = [](const char* text) {
@@ -144,7 +144,12 @@ int main(int argc, char** argv) {
                  "N,mu,phi,rule,method,setting,status,wall_s,rhs,roots,steps,jac,lin_setups,"
                  "lin_solves,creation,breakage,stick_to_slip,slip_to_stick,rebuilds,holds,"
                  "U_per_N,rel_force,delta_r,same_network,sigma_hat_xy,delta_sigma_hat_xy\n");
-  auto wanted = [&](const std::string& method) { return only.empty() || only == method; };
+  // --only takes one method or a comma-separated list of them.
+  auto wanted = [&](const std::string& method) {
+    if (only.empty()) return true;
+    const std::string list = "," + only + ",";
+    return list.find("," + method + ",") != std::string::npos;
+  };
 
   std::printf("%5s %4s %5s %6s %-11s %-16s %-10s %8s %9s %8s %7s %6s %7s %6s %6s %6s %6s %5s %12s %9s %9s %4s\n",
               "N", "mu", "phi", "rule", "method", "setting", "status", "wall_s", "RHS", "roots",
@@ -187,7 +192,7 @@ int main(int argc, char** argv) {
         // The implicit backends at the default atol with the full Newton
         // matrix I - gamma J instead of the condensed one, side by side.
         for (const char* name : {"erk-bdf", "arkode-dirk", "cvode-bdf"}) {
-          if (!wanted(name) && !wanted(std::string(name) + "-full")) continue;
+          if (!wanted(std::string(name) + "-full")) continue;
           BackendOptions b;
           b.name = name;
           b.set_tolerances(1e-12, 0.0);
