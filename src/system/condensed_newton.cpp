@@ -1,7 +1,6 @@
 #include "jamode/system/condensed_newton.hpp"
 
 #include <algorithm>
-#include <cassert>
 
 #include "jamode/core/error.hpp"
 #include "jamode/system/force_field.hpp"
