@@ -61,7 +61,7 @@ Packing generate_packing(const GenerateOptions& o) {
   p.positions.resize(n);
   p.mu = o.mu;
   p.box.gamma = o.gamma;
-  p.box.L = std::sqrt(disk_area(p) / o.phi);
+  p.box.L = box_side(o, o.phi);
 
   Random rng(o.seed);
   const double L = p.box.L;

@@ -69,10 +69,8 @@ void CondensedNewton::evaluate(double t, const double* y) {
   // Forces and torques at y (as DiskSystem::rhs), and each pair's own blocks.
   for_each_contact(
       mode_.box, mode_.diameters, mode_.contacts, mode_.law,
-      [&](std::int32_t i) {
-        return Vec2{y[static_cast<std::size_t>(i) * mode_.dof], y[static_cast<std::size_t>(i) * mode_.dof + 1]};
-      },
-      [&](std::size_t c) { return mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0; },
+      [&](std::int32_t i) { return mode_.position(y, i); },
+      [&](std::size_t c) { return mode_.stretch(y, c); },
       [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
           const PairForce& f) {
         velocity_[i] += f.force_i;
@@ -80,7 +78,7 @@ void CondensedNewton::evaluate(double t, const double* y) {
         spin_[i] += f.torque;
         spin_[j] += f.torque;
         Pair& q = pairs_[c];
-        const double xi = mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0;
+        const double xi = mode_.stretch(y, c);
         const Vec2 n = g.n, tg = g.t;
         const double kn = k_n / g.sigma_ij;
         q.n = n, q.tg = tg, q.r = g.r, q.kn = kn;
@@ -111,16 +109,7 @@ void CondensedNewton::evaluate(double t, const double* y) {
         }
         // g needs every velocity: below.
       });
-  for (std::size_t i = 0; i < mode_.n_disks; ++i) {
-    if (mode_.drive_of[i] >= 0) {
-      const Drive& dr = mode_.drives[mode_.drive_of[i]];
-      velocity_[i] = dr.velocity(t);
-      spin_[i] = dr.spin ? dr.spin(t) : 0.0;
-    } else {
-      velocity_[i] = inv_drag * velocity_[i];
-      spin_[i] *= mode_.inv_rot_drag[i];
-    }
-  }
+  mode_.to_velocities(t, velocity_, spin_);
   if (!mode_.frictional) return;
   // The geometric term of each stretch rate (jacobian.hpp), from the velocities.
   const std::size_t nc = mode_.contacts.size();
@@ -140,6 +129,19 @@ void CondensedNewton::evaluate(double t, const double* y) {
   }
 }
 
+void CondensedNewton::z_of(const Pair& q, double gamma, double* z_i, double* z_j) {
+  z_i[0] = q.t_i[0] + gamma * q.g[0], z_i[1] = q.t_i[1] + gamma * q.g[1], z_i[2] = q.t_i[2];
+  z_j[0] = q.t_j[0] - gamma * q.g[0], z_j[1] = q.t_j[1] - gamma * q.g[1], z_j[2] = q.t_j[2];
+}
+
+double CondensedNewton::pair_dot(const Pair& q, const double* a_i, const double* a_j,
+                                 const double* v) const {
+  const double* vi = v + q.i * mode_.dof;
+  const double* vj = v + q.j * mode_.dof;
+  return a_i[0] * vi[0] + a_i[1] * vi[1] + a_i[2] * vi[2] + a_j[0] * vj[0] + a_j[1] * vj[1] +
+         a_j[2] * vj[2];
+}
+
 void CondensedNewton::form(double gamma, double* values) const {
   std::fill(values, values + pattern_.nnz(), 0.0);
   const int d = static_cast<int>(mode_.dof);
@@ -156,9 +158,8 @@ void CondensedNewton::form(double gamma, double* values) const {
     };
     const End ends[2] = {{q.i, q.i_free, q.ii, q.ij, q.ar_i, q.w_i},
                          {q.j, q.j_free, q.jj, q.ji, q.ar_j, q.w_j}};
-    // z = T + gamma G on (q_i, q_j)
-    double z_i[3] = {q.t_i[0] + gamma * q.g[0], q.t_i[1] + gamma * q.g[1], q.t_i[2]};
-    double z_j[3] = {q.t_j[0] - gamma * q.g[0], q.t_j[1] - gamma * q.g[1], q.t_j[2]};
+    double z_i[3], z_j[3];
+    z_of(q, gamma, z_i, z_j);
     for (int e = 0; e < 2; ++e) {
       const End& end = ends[e];
       if (!end.free) continue;
@@ -194,10 +195,7 @@ void CondensedNewton::condense(double gamma, const double* b, double* bq) const 
   if (!mode_.frictional) return;
   for (std::size_t c = 0; c < pairs_.size(); ++c) {
     const Pair& q = pairs_[c];
-    const double* bi = b + q.i * mode_.dof;
-    const double* bj = b + q.j * mode_.dof;
-    const double s = b[nq + c] - (q.t_i[0] * bi[0] + q.t_i[1] * bi[1] + q.t_i[2] * bi[2] +
-                                  q.t_j[0] * bj[0] + q.t_j[1] * bj[1] + q.t_j[2] * bj[2]);
+    const double s = b[nq + c] - pair_dot(q, q.t_i, q.t_j, b);
     if (q.i_free)
       for (int a = 0; a < 3; ++a) bq[q.i * mode_.dof + a] += gamma * q.w_i[a] * s;
     if (q.j_free)
@@ -211,16 +209,9 @@ void CondensedNewton::expand(double gamma, const double* b, const double* xq, do
   if (!mode_.frictional) return;
   for (std::size_t c = 0; c < pairs_.size(); ++c) {
     const Pair& q = pairs_[c];
-    const double* bi = b + q.i * mode_.dof;
-    const double* bj = b + q.j * mode_.dof;
-    const double* xi = xq + q.i * mode_.dof;
-    const double* xj = xq + q.j * mode_.dof;
-    const double tb = q.t_i[0] * bi[0] + q.t_i[1] * bi[1] + q.t_i[2] * bi[2] +
-                      q.t_j[0] * bj[0] + q.t_j[1] * bj[1] + q.t_j[2] * bj[2];
-    const double zx = (q.t_i[0] + gamma * q.g[0]) * xi[0] + (q.t_i[1] + gamma * q.g[1]) * xi[1] +
-                      q.t_i[2] * xi[2] + (q.t_j[0] - gamma * q.g[0]) * xj[0] +
-                      (q.t_j[1] - gamma * q.g[1]) * xj[1] + q.t_j[2] * xj[2];
-    x[nq + c] = zx + b[nq + c] - tb;
+    double z_i[3], z_j[3];
+    z_of(q, gamma, z_i, z_j);
+    x[nq + c] = pair_dot(q, z_i, z_j, xq) + b[nq + c] - pair_dot(q, q.t_i, q.t_j, b);
   }
 }
 

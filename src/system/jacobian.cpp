@@ -45,6 +45,20 @@ ModeSnapshot::ModeSnapshot(const DiskSystem& system) {
   for (std::size_t k = 0; k < drives.size(); ++k) drive_of[drives[k].disk] = static_cast<int>(k);
 }
 
+void ModeSnapshot::to_velocities(double t, std::vector<Vec2>& velocity,
+                                 std::vector<double>& spin) const {
+  for (std::size_t i = 0; i < n_disks; ++i) {
+    if (drive_of[i] >= 0) {
+      const Drive& d = drives[drive_of[i]];
+      velocity[i] = d.velocity(t);
+      spin[i] = d.spin ? d.spin(t) : 0.0;
+    } else {
+      velocity[i] = (1.0 / drag) * velocity[i];
+      spin[i] *= inv_rot_drag[i];
+    }
+  }
+}
+
 Jacobian::Jacobian(const DiskSystem& system) : mode_(system) {
   const std::size_t nc = mode_.contacts.size();
   // Columns of row x_i: positions of i and of its contact partners, then the
@@ -166,28 +180,17 @@ void Jacobian::evaluate(double t, const double* y, double* values) const {
   std::fill(spin_.begin(), spin_.end(), 0.0);
   for_each_contact(
       mode_.box, mode_.diameters, mode_.contacts, mode_.law,
-      [&](std::int32_t i) {
-        return Vec2{y[static_cast<std::size_t>(i) * mode_.dof], y[static_cast<std::size_t>(i) * mode_.dof + 1]};
-      },
-      [&](std::size_t c) { return mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0; },
+      [&](std::int32_t i) { return mode_.position(y, i); },
+      [&](std::size_t c) { return mode_.stretch(y, c); },
       [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry& g,
           const PairForce& f) {
-        scratch_[c] = ContactScratch{g, f.fn, mode_.frictional ? y[mode_.n_disks * mode_.dof + c] : 0.0};
+        scratch_[c] = ContactScratch{g, f.fn, mode_.stretch(y, c)};
         velocity_[i] += f.force_i;
         velocity_[j] -= f.force_i;
         spin_[i] += f.torque;
         spin_[j] += f.torque;
       });
-  for (std::size_t i = 0; i < mode_.n_disks; ++i) {
-    if (mode_.drive_of[i] >= 0) {
-      const Drive& d = mode_.drives[mode_.drive_of[i]];
-      velocity_[i] = d.velocity(t);
-      spin_[i] = d.spin ? d.spin(t) : 0.0;
-    } else {
-      velocity_[i] = (1.0 / mode_.drag) * velocity_[i];
-      spin_[i] *= mode_.inv_rot_drag[i];
-    }
-  }
+  mode_.to_velocities(t, velocity_, spin_);
 
   std::fill(values, values + pattern_.nnz(), 0.0);
 

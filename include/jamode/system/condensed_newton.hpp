@@ -73,6 +73,11 @@ class CondensedNewton {
     double r, kn;
   };
 
+  /// z = T + gamma G of a pair, on the unknowns of its disks i and j.
+  static void z_of(const Pair& q, double gamma, double* z_i, double* z_j);
+  /// a_i . v_i + a_j . v_j over the three unknowns of each disk of the pair.
+  double pair_dot(const Pair& q, const double* a_i, const double* a_j, const double* v) const;
+
   std::int64_t entry(std::size_t disk, int row_component, std::int64_t block, int col_component) const {
     return row_start_[disk] + row_component * row_len_[disk] * static_cast<std::int64_t>(mode_.dof) +
            block * static_cast<std::int64_t>(mode_.dof) + col_component;

@@ -86,6 +86,18 @@ struct ModeSnapshot {
   std::vector<int> drive_of;  ///< index into drives, or -1
   std::size_t n_disks = 0, dof = 2;
   bool frictional = false;
+
+  /// Position of disk i and stretch of contact c in a state vector y.
+  Vec2 position(const double* y, std::int32_t i) const {
+    const auto k = static_cast<std::size_t>(i) * dof;
+    return Vec2{y[k], y[k + 1]};
+  }
+  double stretch(const double* y, std::size_t c) const {
+    return frictional ? y[n_disks * dof + c] : 0.0;
+  }
+  /// Turns summed forces and torques into the overdamped velocities and
+  /// spins at time t (as DiskSystem::rhs); driven disks take their drive's.
+  void to_velocities(double t, std::vector<Vec2>& velocity, std::vector<double>& spin) const;
 };
 
 class Jacobian {
