@@ -164,8 +164,10 @@ if(EXISTS /usr/bin/python3)
              COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/validate/${study}.py
                      $<TARGET_FILE:jamode> ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/work
                      ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/out --scale smoke)
+    # paper_figures' smoke run took over 120 s (its CJ run 28 s, SJ 37 s) with
+    # four other jobs on the 2-core machine; the limit leaves room for load.
     set_tests_properties(validate.${study}_smoke PROPERTIES
-      TIMEOUT 120 LABELS validate FIXTURES_REQUIRED ${study}_smoke)
+      TIMEOUT 300 LABELS validate FIXTURES_REQUIRED ${study}_smoke)
   endforeach()
 endif()
 

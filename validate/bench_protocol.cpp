@@ -15,7 +15,8 @@
 // counted as two CJ packings (its compression to phi_t plus its shear).
 //
 // Usage: bench_protocol [--sizes 16,32,64,128] [--seeds K] [--mu MU]
-//                       [--verlet-max-n N] [--csv FILE]
+//                       [--verlet-max-n N] [--skip-full] [--csv FILE]
+// --skip-full leaves out erk-bdf-full (at N = 128 it is 3x the default's time).
 // Figures, not a test.
 #include <cmath>
 #include <cstdio>
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
   double mu = 0.1;
   int verlet_max_n = 32;
   const char* csv_path = nullptr;
+  bool skip_full = false;
   for (int k = 1; k < argc; ++k) {
     if (!std::strcmp(argv[k], "--sizes") && k + 1 < argc) sizes = parse_sizes(argv[++k]);
     else if (!std::strcmp(argv[k], "--seeds") && k + 1 < argc) seeds = std::atoi(argv[++k]);
@@ -71,10 +73,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[k], "--verlet-max-n") && k + 1 < argc)
       verlet_max_n = std::atoi(argv[++k]);
     else if (!std::strcmp(argv[k], "--csv") && k + 1 < argc) csv_path = argv[++k];
+    else if (!std::strcmp(argv[k], "--skip-full")) skip_full = true;
     else {
       std::fprintf(stderr,
                    "usage: bench_protocol [--sizes 16,32,64,128] [--seeds K] [--mu MU] "
-                   "[--verlet-max-n N] [--csv FILE]\n");
+                   "[--verlet-max-n N] [--skip-full] [--csv FILE]\n");
       return 2;
     }
   }
@@ -85,7 +88,7 @@ int main(int argc, char** argv) {
 
   std::vector<Method> methods;
   methods.push_back({"erk-bdf", BackendOptions{}, StopRule::strict});
-  {
+  if (!skip_full) {
     // The default with the full Newton matrix I - gamma J in its BDF phases
     // instead of the condensed one (docs/ENGINE.md).
     BackendOptions b;

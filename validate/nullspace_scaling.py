@@ -32,7 +32,8 @@ Writes to OUT_DIR:
                           per non-rattler against N (numbers drawn: .csv)
 Scales: smoke (N = 16, mu = 0.1, 1 seed, dphi = 1e-3: a pipeline check);
 quick (N = 16, mu = 0.1, 5 seeds); full (N = 16 at mu = 0.01, 0.1, 1 with
-20 seeds; N = 32 at mu = 0.1, 1 with 10; N = 64 at mu = 0.1, 1 with 6).
+20 seeds; N = 32 at mu = 0.1, 1 with 10; N = 64 and 128 at mu = 0.1, 1
+with 6).
 Packings whose polytope has dimension 0 (unique forces) have sd_null = 0
 and count as such; packings the sampler could not sample are listed with
 their status and left out of the medians.
@@ -55,7 +56,7 @@ SCALES = {
     "smoke": [(16, 0.1, 1)],
     "quick": [(16, 0.1, 5)],
     "full": [(16, 0.01, 20), (16, 0.1, 20), (16, 1.0, 20), (32, 0.1, 10), (32, 1.0, 10),
-             (64, 0.1, 6), (64, 1.0, 6)],
+             (64, 0.1, 6), (64, 1.0, 6), (128, 0.1, 6), (128, 1.0, 6)],
 }
 JAMMED = ("jammed_certified", "jammed_uncertified")
 MU_COLOUR = {0.01: "tab:green", 0.1: "tab:blue", 1.0: "tab:red"}

@@ -50,8 +50,9 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           file at mu = 0.1 and 0, B on those CJ files
   medium  N = 16: mu = 0.01, 0.1, 1 (CJ 20, SJ 10 at D = 0.002 and 0.005,
           and at mu = 0.1 also at D = 0.01 and 0.02) and mu = 0 (CJ 10, SJ 10
-          at D = 0.005); A on every SJ file at mu = 0.1 and 0, B on those CJ
-          files
+          at D = 0.005), and N = 32 at mu = 0.1 (CJ 20, SJ 20 at D = 0.01) for
+          Fig. 3(b); A on every N = 16 SJ file at mu = 0.1 and 0, B on those
+          CJ files
   full    the paper's: Fig. 2 at N = 128 over 10 mu (CJ 50, SJ 50 at D =
           0.0025, 0.005, 0.01, 0.02), Fig. 3 at N = 32 (mu = 0, 0.1, 1) and
           N = 16-128 at mu = 0.1 (50 each, D up to 0.04), Figs. 4-5 at
@@ -140,9 +141,10 @@ SCALES = {
     "medium": scale("", [], [], {(16, 0.01): (20, {0.002: 10, 0.005: 10}),
                                  (16, 0.1): (20, {0.002: 10, 0.005: 10, 0.01: 10, 0.02: 10}),
                                  (16, 1.0): (20, {0.002: 10, 0.005: 10}),
-                                 (16, 0.0): (10, {0.005: 10})},
+                                 (16, 0.0): (10, {0.005: 10}),
+                                 (32, 0.1): (20, {0.01: 20})},
                     fig2=(16, [0.0, 0.01, 0.1, 1.0]), fig3a=(16, [0.0, 0.01, 0.1, 1.0]),
-                    fig3b=(0.1, [16]), fig4=(16, [0.0, 0.1, 1.0]),
+                    fig3b=(0.1, [16, 32]), fig4=(16, [0.0, 0.1, 1.0]),
                     fig5=(16, [0.0, 0.01, 0.1, 1.0]),
                     ab=[(16, 0.1, [0.002, 0.005, 0.01, 0.02]), (16, 0.0, [0.005])],
                     nullspace=(16, 0.1)),

@@ -167,8 +167,12 @@ bool rule_holds(const Residuals& r, const MinimizerOptions& o, bool inertial) {
                               o.roundoff_factor * r.roundoff_force);
   const bool balanced = r.max_force < tol && r.max_torque < tol;
   if (!inertial) return balanced;
-  const double v_scale = o.force_tol * r.mean_normal_force;
-  return balanced && r.max_kinetic < 0.5 * v_scale * v_scale;
+  // The rest scale is the same floored tolerance (a force over b_n = 1): the
+  // residual forces of rounding size keep accelerating the disks, so speeds
+  // below tol cannot be held. Unfloored, a certification near U_tol asked for
+  // K_max < 5e-33 and FIRE ran into its step cap at N = 128 with the forces
+  // already balanced (docs/ENGINE.md, "The strict rule in the inertial model").
+  return balanced && r.max_kinetic < 0.5 * tol * tol;
 }
 
 /// Puts every sliding contact exactly on its cone, xi = s mu f_n / Kt. The

@@ -68,3 +68,35 @@ TEST_CASE("the strict rule's tolerance is floored at the rounding error of a con
                                     make_integrator_factory(backend), no_floor);
   CHECK(n.status == MinimizeStatus::step_cap);
 }
+
+TEST_CASE("the inertial model's rest scale is floored as the force tolerance is",
+          "[minimize]") {
+  // The scene of the test above relaxed by FIRE (the inertial model) under
+  // force_tol 1e-15. Once the forces are balanced to the rounding floor, the
+  // residual forces of that size keep the disks moving at speeds of about
+  // floor / b_n, so the strict rule's rest condition must use the floored
+  // tolerance too. With a rest scale of force_tol <f_n> (K_max < 0.5 (1e-15
+  // <f_n>)^2) the run cannot converge and hits its step cap: that was FIRE's
+  // certification failure at N = 128 (docs/ENGINE.md).
+  GenerateOptions g;
+  g.n_disks = 32;
+  g.phi = 0.86;
+  g.mu = 0.0;
+  g.seed = 3;
+  g.placement = Placement::random;
+  const Packing start = generate_packing(g);
+  BackendOptions backend;
+  backend.name = "fire";
+  MinimizerOptions o;
+  o.force_tol = 1e-15;
+  o.max_steps = 200000;
+  const MinimizeResult m = minimize(start, ModelParams{}, system_options_for(backend),
+                                    make_integrator_factory(backend), o);
+  INFO(to_string(m.status) << ": " << m.reason);
+  REQUIRE(m.status == MinimizeStatus::converged);
+  const double floor = o.roundoff_factor * m.residuals.roundoff_force;
+  CHECK(m.residuals.max_force < floor);
+  CHECK(m.residuals.max_torque < floor);
+  CHECK(m.residuals.max_kinetic < 0.5 * floor * floor);
+  CHECK(m.residuals.max_force > o.force_tol * m.residuals.mean_normal_force);
+}
