@@ -232,12 +232,16 @@ def plot_fractions(summary, out_dir):
     for n in sorted({s["N"] for s in summary}):
         for tag in RULE_STYLE:
             pts = sorted((s["mu"], s["false_fraction"], s["false_lo"], s["false_hi"])
-                         for s in summary if s["N"] == n and s["rule"] == tag)
+                         for s in summary if s["N"] == n and s["rule"] == tag
+                         and math.isfinite(s["false_fraction"]))
             if not pts:
                 continue
             mu, f, lo, hi = (np.array(c) for c in zip(*pts))
             st = RULE_STYLE[tag]
-            ax.errorbar(mu, f, yerr=[f - lo, hi - f], marker=st["marker"], color=st["colour"],
+            # Wilson's bounds can sit a rounding error inside 0 or 1 (all false
+            # or none): clip, or matplotlib refuses a negative error bar.
+            yerr = [np.maximum(f - lo, 0.0), np.maximum(hi - f, 0.0)]
+            ax.errorbar(mu, f, yerr=yerr, marker=st["marker"], color=st["colour"],
                         linestyle="-" if n == 16 else "--", capsize=3,
                         label=f"N = {n}, {st['label']}")
             rows += [dict(N=n, rule=tag, mu=m, false_fraction=a, lo=b, hi=c)
@@ -339,6 +343,9 @@ def main():
                 if not args.report_only:
                     raise
                 print(f"skipped: {e}", file=sys.stderr)
+                continue
+            if not rows:  # a run that has not finished a packing yet
+                print(f"empty: {path} (skipped)", file=sys.stderr)
                 continue
             by_rule[tag] = ensembles[(n, mu, tag)] = rows
             s = summarize(n, mu, tag, rows)
