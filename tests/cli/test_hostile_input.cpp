@@ -69,8 +69,11 @@ std::string slurp(const std::string& path) {
 /// Runs the jamode binary with `args` in a child process, killed after
 /// k_time_bound_seconds.
 Child run_jamode(const std::vector<std::string>& args) {
-  const std::string out_path = test::temp_path("hostile_child.out");
-  const std::string err_path = test::temp_path("hostile_child.err");
+  // Per process: ctest runs this file's test cases as separate processes,
+  // in parallel under -j, and a shared name let one read the other's stderr.
+  const std::string tag = std::to_string(getpid());
+  const std::string out_path = test::temp_path("hostile_child_" + tag + ".out");
+  const std::string err_path = test::temp_path("hostile_child_" + tag + ".err");
   std::vector<std::string> all = {JAMODE_BINARY};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
