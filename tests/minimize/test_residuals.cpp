@@ -8,6 +8,7 @@
 #include "jamode/packing/generate.hpp"
 
 #include <limits>
+#include <string>
 #include "support.hpp"
 
 using namespace jamode;
@@ -33,6 +34,25 @@ TEST_CASE("residual monitor equals measure() on random packings", "[minimize]") 
   }
 }
 
+namespace {
+
+/// The scene of the two floor tests below: a frictionless random packing at
+/// phi = 0.86, N = 32, relaxed by `backend_name` under `o`.
+MinimizeResult relax_floor_scene(const std::string& backend_name, const MinimizerOptions& o) {
+  GenerateOptions g;
+  g.n_disks = 32;
+  g.phi = 0.86;
+  g.mu = 0.0;
+  g.seed = 3;
+  g.placement = Placement::random;
+  BackendOptions backend;
+  backend.name = backend_name;
+  return minimize(generate_packing(g), ModelParams{}, system_options_for(backend),
+                  make_integrator_factory(backend), o);
+}
+
+}  // namespace
+
 TEST_CASE("the strict rule's tolerance is floored at the rounding error of a contact force",
           "[minimize]") {
   // A frictionless random packing at phi = 0.86 relaxes to <f_n> ~ 1e-2, where
@@ -40,32 +60,21 @@ TEST_CASE("the strict rule's tolerance is floored at the rounding error of a con
   // error eps L K ~ 3e-15 of a single contact force. With the floor the
   // minimization converges and its residual is below the floor; without it
   // (roundoff_factor 0) the same run cannot converge and hits its step cap.
-  GenerateOptions g;
-  g.n_disks = 32;
-  g.phi = 0.86;
-  g.mu = 0.0;
-  g.seed = 3;
-  g.placement = Placement::random;
-  const Packing start = generate_packing(g);
-  BackendOptions backend;
-  backend.name = "cvode-bdf";
   MinimizerOptions o;
   o.force_tol = 1e-15;
-  const MinimizeResult m = minimize(start, ModelParams{}, system_options_for(backend),
-                                    make_integrator_factory(backend), o);
+  const MinimizeResult m = relax_floor_scene("cvode-bdf", o);
   INFO(to_string(m.status) << ": " << m.reason);
   REQUIRE(m.status == MinimizeStatus::converged);
   const double floor = o.roundoff_factor * m.residuals.roundoff_force;
   CHECK(m.residuals.roundoff_force ==
-        std::numeric_limits<double>::epsilon() * start.box.L * ModelParams{}.contact_law(0.0).k_normal);
+        std::numeric_limits<double>::epsilon() * m.packing.box.L * ModelParams{}.contact_law(0.0).k_normal);
   CHECK(m.residuals.max_force < floor);
   CHECK(m.residuals.max_force > o.force_tol * m.residuals.mean_normal_force);
 
   MinimizerOptions no_floor = o;
   no_floor.roundoff_factor = 0.0;
   no_floor.max_steps = 2000;
-  const MinimizeResult n = minimize(start, ModelParams{}, system_options_for(backend),
-                                    make_integrator_factory(backend), no_floor);
+  const MinimizeResult n = relax_floor_scene("cvode-bdf", no_floor);
   CHECK(n.status == MinimizeStatus::step_cap);
 }
 
@@ -78,20 +87,10 @@ TEST_CASE("the inertial model's rest scale is floored as the force tolerance is"
   // tolerance too. With a rest scale of force_tol <f_n> (K_max < 0.5 (1e-15
   // <f_n>)^2) the run cannot converge and hits its step cap: that was FIRE's
   // certification failure at N = 128 (docs/ENGINE.md).
-  GenerateOptions g;
-  g.n_disks = 32;
-  g.phi = 0.86;
-  g.mu = 0.0;
-  g.seed = 3;
-  g.placement = Placement::random;
-  const Packing start = generate_packing(g);
-  BackendOptions backend;
-  backend.name = "fire";
   MinimizerOptions o;
   o.force_tol = 1e-15;
   o.max_steps = 200000;
-  const MinimizeResult m = minimize(start, ModelParams{}, system_options_for(backend),
-                                    make_integrator_factory(backend), o);
+  const MinimizeResult m = relax_floor_scene("fire", o);
   INFO(to_string(m.status) << ": " << m.reason);
   REQUIRE(m.status == MinimizeStatus::converged);
   const double floor = o.roundoff_factor * m.residuals.roundoff_force;
