@@ -78,7 +78,7 @@ SCALES = {
         (64, 0.1, 6, [STRICT, PAPER]),
         (128, 0.1, 6, [STRICT, PAPER]),
         (64, 1.0, 6, [STRICT, PAPER]),
-        (128, 1.0, 6, [STRICT]),
+        (128, 1.0, 6, [STRICT, PAPER]),
     ]),
 }
 JAMMED = ("jammed_certified", "jammed_uncertified")

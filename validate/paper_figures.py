@@ -2,7 +2,7 @@
 """The paper, reproduced: every figure of Xiong et al. that jamode can make.
 
 Usage: /usr/bin/python3 validate/paper_figures.py JAMODE WORK_DIR OUT_DIR
-                        [--scale smoke|quick|medium|full] [--jobs J] [--report-only]
+                        [--scale smoke|quick|medium|full|fire128] [--jobs J] [--report-only]
 
 Runs the ensembles each figure needs (ordinary jamode runs in WORK_DIR, so
 rerunning the command resumes them and --report-only analyses what is
@@ -60,6 +60,12 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           2000 SJ seeds at 5 offsets (the paper: 1987 CJ, 8925 jammed SJ)
           and 500 at mu = 0; far beyond a small machine (the estimate
           printed before starting says how far)
+  fire128 Figs. 2-5 at the paper's N = 128 and 10 mu with --integrator fire
+          (CJ 50, SJ 50 at D = 0.005 per mu; files fire_*): SPEC's labelled
+          fast mode, certified under the strict rule, but a different
+          (inertial) path to each frictional packing than the default's; no
+          A/B or null space (those are N = 16 studies)
+Every scale runs all its CJ ensembles first, then the SJ ones, then A and B.
 Before running, the script prints an estimate of the wall time from the
 mean wall seconds per packing of the ensembles already in WORK_DIR (else of
 the built-in table measured on a 2-core machine, TIME_PER_PACKING). Exits 1
@@ -127,6 +133,19 @@ def _full():
                  nullspace=(16, 0.1))
 
 
+def _fire128():
+    """Figs. 2-5 at the paper's N = 128 over its 10 mu with FIRE (SPEC 4's labelled
+    fast mode: every packing certified under the strict rule, but FIRE's inertial
+    path is not the overdamped one, so its frictional packings are other packings
+    than the faithful default's; validate/results/paper_figures_fire128 compares the
+    two at N = 128, mu = 0.1 and 1)."""
+    ens = {(128, mu): (50, {0.005: 50}) for mu in FULL_MU}
+    fire = ["--integrator", "fire"]
+    return scale("fire_", fire, fire, ens, fig2=(128, FULL_MU), fig3a=(128, FULL_MU),
+                 fig3b=(0.1, [128]), fig4=(128, [0.0, 0.1, 1.0]), fig5=(128, FULL_MU), ab=[],
+                 nullspace=None)
+
+
 SCALES = {
     "smoke": scale("smoke_", ["--dphi", "1e-3"], ["--dphi", "1e-3", "--dgamma", "1e-3"],
                    {(16, 0.1): (1, {0.005: 1})}, fig2=(16, [0.1]), fig3a=(16, [0.1]),
@@ -149,6 +168,7 @@ SCALES = {
                     ab=[(16, 0.1, [0.002, 0.005, 0.01, 0.02]), (16, 0.0, [0.005])],
                     nullspace=(16, 0.1)),
     "full": _full(),
+    "fire128": _fire128(),
 }
 
 # Mean wall seconds per packing on one core of the 2-core development machine
@@ -176,8 +196,15 @@ TIME_PER_PACKING = {
 SJ_FACTOR = {0.002: 6.5, 0.005: 6.5, 0.01: 8.0, 0.02: 12.0, 0.04: 14.0}
 
 
-def table_seconds(kind, n):
-    table = TIME_PER_PACKING[kind]
+# The same for --integrator fire (validate/results/bench_protocol/run_v7: one seed
+# per N at mu = 0.1, CJ; an N = 128 SJ run at D = 0.01 that reached gamma_max = 1
+# unjammed took 50 s, 7x its CJ, within SJ_FACTOR's range).
+FIRE_TIME_PER_PACKING = {"cj": {16: 1.1, 32: 1.5, 64: 5.1, 128: 9.3}}
+
+
+def table_seconds(kind, n, fire=False):
+    table = (FIRE_TIME_PER_PACKING if fire and kind in FIRE_TIME_PER_PACKING
+             else TIME_PER_PACKING)[kind]
     near = min(table, key=lambda k: abs(math.log(k / n)))
     return table[near] * (n / near) ** 2.3
 
@@ -210,9 +237,13 @@ def plan(sc):
     runs = []
     for (n, mu), (cj, sj) in sc["ensembles"].items():
         runs.append(dict(kind="cj", N=n, mu=mu, offset=None, count=cj, file=cj_name(sc, n, mu)))
+    for (n, mu), (cj, sj) in sc["ensembles"].items():
         for d, count in sj.items():
             runs.append(dict(kind="sj", N=n, mu=mu, offset=d, count=count,
                              file=sj_name(sc, n, mu, d)))
+    fire = "fire" in sc["cj_extra"]
+    for r in runs:
+        r["fire"] = fire
     for n, mu, offsets in sc["ab"]:
         for d in offsets:
             runs.append(dict(kind="A", N=n, mu=mu, offset=d,
@@ -283,8 +314,9 @@ def per_packing_seconds(run, work_dir, runs):
         cj, c = measured(lambda r: r["kind"] == "cj" and r["N"] == run["N"])
         if c:
             return cj * f, f"{c} CJ packings here x {f:g}"
-        return table_seconds("cj", run["N"]) * f, f"built-in CJ time x {f:g}"
-    return table_seconds(run["kind"], run["N"]), "built-in table"
+        return table_seconds("cj", run["N"], run.get("fire", False)) * f, \
+            f"built-in CJ time x {f:g}"
+    return table_seconds(run["kind"], run["N"], run.get("fire", False)), "built-in table"
 
 
 def estimate(runs, work_dir, jobs):
@@ -759,6 +791,8 @@ def do_ab(sc, jamode, work_dir, out_dir, json_dir):
 
 
 def do_nullspace(sc, jamode, work_dir, out_dir, json_dir, ab):
+    if sc["nullspace"] is None:
+        return None
     n, mu = sc["nullspace"]
     cj = cj_name(sc, n, mu)
     if not os.path.exists(os.path.join(work_dir, cj)):
@@ -1014,7 +1048,7 @@ def main():
     ap.add_argument("jamode")
     ap.add_argument("work_dir")
     ap.add_argument("out_dir")
-    ap.add_argument("--scale", choices=["smoke", "quick", "medium", "full"], default="quick")
+    ap.add_argument("--scale", choices=list(SCALES), default="quick")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--report-only", action="store_true",
                     help="analyse the ensembles already in WORK_DIR; run nothing")
