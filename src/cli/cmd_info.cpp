@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <iomanip>
 #include <memory>
 #include <string>
@@ -86,8 +87,16 @@ void run_info(const InfoArgs& a, std::ostream& out) {
       const Measurements m = measure(r.packing);
       out << "\npacking " << r.id << "  (seed " << r.seed << ", protocol " << r.protocol
           << ", status " << r.status << ")\n";
-      for (const auto& fld : measurement_fields(r, m)) {
-        out << "  " << std::left << std::setw(22) << fld.name << std::right;
+      const std::vector<Field> fields = measurement_fields(r, m);
+      // The name column fits the longest name of the record, so a name never
+      // runs into its value ("certification_energy_ratio0.0366" before).
+      std::size_t width = 22;
+      for (const auto& fld : fields) width = std::max(width, fld.name.size() + 1);
+      for (const auto& kv : r.scalars) width = std::max(width, kv.first.size() + 1);
+      for (const auto& kv : r.labels) width = std::max(width, kv.first.size() + 1);
+      const int w = static_cast<int>(width);
+      for (const auto& fld : fields) {
+        out << "  " << std::left << std::setw(w) << fld.name << std::right;
         if (fld.integer)
           out << static_cast<long long>(fld.value);
         else
@@ -95,10 +104,10 @@ void run_info(const InfoArgs& a, std::ostream& out) {
         out << "\n";
       }
       for (const auto& [k, v] : r.scalars)
-        out << "  " << std::left << std::setw(22) << k << std::right << std::setprecision(10) << v
+        out << "  " << std::left << std::setw(w) << k << std::right << std::setprecision(10) << v
             << "\n";
       for (const auto& [k, v] : r.labels)
-        out << "  " << std::left << std::setw(22) << k << std::right << v << "\n";
+        out << "  " << std::left << std::setw(w) << k << std::right << v << "\n";
     }
   }
 }

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -267,6 +268,24 @@ TEST_CASE("protocol compress writes one record per seed with its status and stat
   REQUIRE(jamode_cli(plus(small_run("compress", one), {"--seed", "2", "--count", "2"})).code ==
           0);
   check_same_results(out, one);
+
+  // `info` keeps every name apart from its value, the longest ones too
+  // (certification_energy_ratio, events_neighbour_rebuilds).
+  const Run info = jamode_cli({"info", out});
+  REQUIRE(info.code == 0);
+  std::size_t longest = 0;
+  for (const auto& [id, rec] : records) {
+    for (const auto& [k, v] : rec.scalars) {
+      INFO("scalar " << k);
+      CHECK_THAT(info.out, Contains("\n  " + k + " "));
+      longest = std::max(longest, k.size());
+    }
+    for (const auto& [k, v] : rec.labels) {
+      INFO("label " << k);
+      CHECK_THAT(info.out, Contains("\n  " + k + " "));
+    }
+  }
+  CHECK(longest > 22);  // the names that ran into their values before
 
   // Protocol B on that file: one record per jammed source, with the comparison.
   const std::string b = test::temp_path("cli_b.h5");
