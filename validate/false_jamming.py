@@ -39,9 +39,8 @@ Scales: smoke (N = 16, mu = 0.1, 1 seed, dphi = 1e-3 instead of 1e-4 so it
 runs in seconds: it checks the pipeline, not the physics), quick (N = 16,
 mu = 0.1, 5 seeds, SPEC's protocol; minutes), full (N = 16 at mu = 0.01,
 0.1, 1 with 20 seeds; N = 32 at mu = 0.1 and 1 with 10 seeds; hours),
-large (N = 64 and 128 with 6 seeds: both rules at mu = 0.1 and at N = 64,
-mu = 1; the strict rule alone at N = 128, mu = 1, for <phi_J>, <z> and
-<Sigma_hat_xy> there; the strict-rule ensembles are the files
+large (N = 64 and 128 with 6 seeds, both rules, at mu = 0.1 and 1; the
+strict-rule ensembles are the files
 validate/nullspace_scaling.py --scale full makes, so run that first or let
 this run them; hours).
 Exits 1 if the counts do not add up (a record whose status is neither
