@@ -171,6 +171,26 @@ if(EXISTS /usr/bin/python3)
   endforeach()
 endif()
 
+# validate/fire_vs_default.py on two N = 16 compression ensembles of two seeds
+# at a coarse dphi, one by the default and one by FIRE, made by the fixture.
+if(EXISTS /usr/bin/python3)
+  set(fvd ${CMAKE_CURRENT_BINARY_DIR}/fire_vs_default_smoke)
+  add_test(NAME validate.fire_vs_default_smoke_runs
+           COMMAND /bin/sh -c "rm -rf '${fvd}' && mkdir -p '${fvd}/default' '${fvd}/fire' && \
+'$<TARGET_FILE:jamode>' --protocol compress --quiet --N 16 --mu 0.1 --count 2 --dphi 1e-3 \
+  --out '${fvd}/default/cj16_mu0.1_strict.h5' && \
+'$<TARGET_FILE:jamode>' --protocol compress --quiet --N 16 --mu 0.1 --count 2 --dphi 1e-3 \
+  --integrator fire --out '${fvd}/fire/fire_cj16_mu0.1_strict.h5'")
+  set_tests_properties(validate.fire_vs_default_smoke_runs PROPERTIES
+    FIXTURES_SETUP fire_vs_default_smoke TIMEOUT 300 LABELS validate)
+  add_test(NAME validate.fire_vs_default_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/validate/fire_vs_default.py
+                   $<TARGET_FILE:jamode> ${fvd}/fire ${fvd}/out ${fvd}/default)
+  set_tests_properties(validate.fire_vs_default_smoke PROPERTIES
+    FIXTURES_REQUIRED fire_vs_default_smoke TIMEOUT 120 LABELS validate
+    FAIL_REGULAR_EXPRESSION "phi_J n/a")  # a mean it could not read
+endif()
+
 # The same for the integrator cross-check (validate/cross_check.cpp): its quick
 # run exits 0 only if the fitted orders lie in their stated bands (velocity
 # Verlet second order on the segments without mode changes and on the

@@ -61,10 +61,13 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           and 500 at mu = 0; far beyond a small machine (the estimate
           printed before starting says how far)
   fire128 Figs. 2-5 at the paper's N = 128 and 10 mu with --integrator fire
-          (CJ 50, SJ 50 at D = 0.005 per mu; files fire_*): SPEC's labelled
-          fast mode, certified under the strict rule, but a different
-          (inertial) path to each frictional packing than the default's; no
-          A/B or null space (those are N = 16 studies)
+          (CJ 50, SJ 50 at D = 0.005 per mu; files fire_*), and Fig. 3(b)
+          at mu = 0.1 over N = 16 (the medium scale's counts and offsets),
+          32 (CJ 20, SJ 20 at D = 0.01, as validate/results/ensemble_n32),
+          64 (CJ 50, SJ 50 at D = 0.005) and 128: SPEC's labelled fast
+          mode, certified under the strict rule, but a different (inertial)
+          path to each frictional packing than the default's; no A/B or
+          null space (those are N = 16 studies)
 Every scale runs all its CJ ensembles first, then the SJ ones, then A and B.
 Before running, the script prints an estimate of the wall time from the
 mean wall seconds per packing of the ensembles already in WORK_DIR (else of
@@ -139,11 +142,17 @@ def _fire128():
     path is not the overdamped one, so its frictional packings are other packings
     than the faithful default's; validate/results/paper_figures_fire128 compares the
     two at N = 128, mu = 0.1 and 1)."""
-    ens = {(128, mu): (50, {0.005: 50}) for mu in FULL_MU}
+    # N = 16 and 32 at mu = 0.1 repeat the medium scale's and ensemble_n32's
+    # seeds, counts and offsets, so FIRE can be set beside the faithful default
+    # on the same starts; N = 64 fills in Fig. 3(b).
+    ens = {(16, 0.1): (20, {0.002: 10, 0.005: 10, 0.01: 10, 0.02: 10}),
+           (32, 0.1): (20, {0.01: 20}),
+           (64, 0.1): (50, {0.005: 50})}
+    ens.update({(128, mu): (50, {0.005: 50}) for mu in FULL_MU})
     fire = ["--integrator", "fire"]
     return scale("fire_", fire, fire, ens, fig2=(128, FULL_MU), fig3a=(128, FULL_MU),
-                 fig3b=(0.1, [128]), fig4=(128, [0.0, 0.1, 1.0]), fig5=(128, FULL_MU), ab=[],
-                 nullspace=None)
+                 fig3b=(0.1, [16, 32, 64, 128]), fig4=(128, [0.0, 0.1, 1.0]),
+                 fig5=(128, FULL_MU), ab=[], nullspace=None)
 
 
 SCALES = {
