@@ -477,6 +477,9 @@ def mu_axis(ax, mus):
     if any(m == 0 for m in mus):
         positive = [m for m in mus if m > 0]
         ax.set_xscale("symlog", linthresh=min(positive) if positive else 1.0)
+        # No negative friction: the axis starts at mu = 0 (symlog's automatic
+        # limits reached -1e-2 with mu = 0 and 1e-3 as the smallest values).
+        ax.set_xlim(left=-0.02 * min(positive) if positive else -0.05)
     elif len(mus) > 1:
         ax.set_xscale("log")
     ax.set_xlabel(r"friction coefficient $\mu$")
