@@ -63,8 +63,9 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
   fire128 Figs. 2-5 at the paper's N = 128 and 10 mu with --integrator fire
           (CJ 50, SJ 50 at D = 0.005 per mu; files fire_*), and Fig. 3(b)
           at mu = 0.1 over N = 16 (the medium scale's counts and offsets),
-          32 (CJ 20, SJ 20 at D = 0.01, as validate/results/ensemble_n32),
-          64 (CJ 50, SJ 50 at D = 0.005) and 128: SPEC's labelled fast
+          32 (CJ 20, SJ 20 at D = 0.005, 0.01 as validate/results/
+          ensemble_n32, and 0.02), 64 (CJ 50, SJ 50 at D = 0.005 and 0.01)
+          and 128: SPEC's labelled fast
           mode, certified under the strict rule, but a different (inertial)
           path to each frictional packing than the default's; no A/B or
           null space (those are N = 16 studies)
@@ -146,8 +147,8 @@ def _fire128():
     # seeds, counts and offsets, so FIRE can be set beside the faithful default
     # on the same starts; N = 64 fills in Fig. 3(b).
     ens = {(16, 0.1): (20, {0.002: 10, 0.005: 10, 0.01: 10, 0.02: 10}),
-           (32, 0.1): (20, {0.01: 20}),
-           (64, 0.1): (50, {0.005: 50})}
+           (32, 0.1): (20, {0.005: 20, 0.01: 20, 0.02: 20}),
+           (64, 0.1): (50, {0.005: 50, 0.01: 50})}
     ens.update({(128, mu): (50, {0.005: 50}) for mu in FULL_MU})
     fire = ["--integrator", "fire"]
     return scale("fire_", fire, fire, ens, fig2=(128, FULL_MU), fig3a=(128, FULL_MU),
