@@ -1087,8 +1087,18 @@ def main():
             print(f"  {r['file']}: {elapsed[r['file']]:.0f} s", flush=True)
     run_seconds = time.monotonic() - start
 
-    present = [r["file"] for r in runs if r["kind"] in ("cj", "sj")
-               and os.path.exists(os.path.join(work_dir, r["file"]))]
+    present = []
+    for r in runs:
+        path = os.path.join(work_dir, r["file"])
+        if r["kind"] not in ("cj", "sj") or not os.path.exists(path):
+            continue
+        try:
+            finished = len(read_records(path))
+        except OSError as e:  # a run still writing it (HDF5's file lock)
+            print(f"{r['file']}: cannot be read now ({e}); left out", file=sys.stderr)
+            continue
+        if finished:  # a run that has only begun holds no packing yet
+            present.append(r["file"])
     if not present:
         raise RuntimeError(f"no CJ or SJ ensembles in {work_dir}")
     an = Analysis(jamode_json(jamode, ["analyze"] + present, work_dir,
