@@ -376,13 +376,5 @@ def main():
     return 0
 
 
-def checked_main():
-    try:
-        main()
-    except RuntimeError as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(1)
-
-
 if __name__ == "__main__":
-    run_main(checked_main)
+    run_main(main)

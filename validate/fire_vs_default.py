@@ -191,14 +191,6 @@ def markdown(means, pairs):
     return "\n".join(lines) + "\n"
 
 
-def checked_main():
-    try:
-        main()
-    except RuntimeError as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(1)
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("jamode")
@@ -237,4 +229,4 @@ def main():
 
 
 if __name__ == "__main__":
-    run_main(checked_main)
+    run_main(main)

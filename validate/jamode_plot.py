@@ -195,9 +195,14 @@ def new_figure(width=4.6, height=3.4):
 
 
 def run_main(main):
-    """Runs main(); InputError becomes 'error: ...' on stderr and exit code 2."""
+    """Runs main(); InputError (bad arguments or input) becomes 'error: ...' on
+    stderr and exit code 2, RuntimeError (a run that failed, e.g. a jamode
+    child exiting non-zero) 'error: ...' and exit code 1."""
     try:
         main()
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(1)
