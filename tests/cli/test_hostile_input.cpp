@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <cstdint>
 #include <cstring>
@@ -94,7 +95,9 @@ Child run_jamode(const std::vector<std::string>& args) {
   int status = 0;
   for (;;) {
     const pid_t done = waitpid(pid, &status, WNOHANG);
-    REQUIRE(done >= 0);
+    // FAIL, not REQUIRE: an assertion inside this polling loop was counted
+    // once per 5 ms poll, so the test's assertion count varied with timing.
+    if (done < 0) FAIL("waitpid failed: " << std::strerror(errno));
     c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (done == pid) break;
     if (c.seconds > k_time_bound_seconds) {
