@@ -28,7 +28,6 @@ standard error, and the wall-time ratios) and fire_vs_default.md (the tables).
 Exits 1 if no file pair is found or jamode fails, 2 on bad arguments.
 """
 import argparse
-import csv
 import math
 import os
 import sys
@@ -36,7 +35,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from jamode_plot import InputError, make_output_dir, plt, run_main, save_figure  # noqa: E402
-from paper_figures import Analysis, JAMMED, jamode_json, read_records  # noqa: E402
+from paper_figures import Analysis, JAMMED, jamode_json, read_records, write_csv  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -118,14 +117,6 @@ def compare_one(jamode, name, fire, default):
                 default_wall_s=wd, fire_wall_s=wf,
                 wall_ratio=wd / wf if wf > 0 else math.nan)
     return rows, pair
-
-
-def write_csv(path, rows):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    print("wrote", path)
 
 
 def plot(means, pairs, out_dir):

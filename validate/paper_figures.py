@@ -141,8 +141,8 @@ def _fire128():
     """Figs. 2-5 at the paper's N = 128 over its 10 mu with FIRE (SPEC 4's labelled
     fast mode: every packing certified under the strict rule, but FIRE's inertial
     path is not the overdamped one, so its frictional packings are other packings
-    than the faithful default's; validate/results/paper_figures_fire128 compares the
-    two at N = 128, mu = 0.1 and 1)."""
+    than the faithful default's; validate/fire_vs_default.py compares the two on
+    the seeds both ran, N = 16-128)."""
     # N = 16 and 32 at mu = 0.1 repeat the medium scale's and ensemble_n32's
     # seeds, counts and offsets, so FIRE can be set beside the faithful default
     # on the same starts; N = 64 fills in Fig. 3(b).
