@@ -167,8 +167,28 @@ if(EXISTS /usr/bin/python3)
     # paper_figures' smoke run took over 120 s (its CJ run 28 s, SJ 37 s) with
     # four other jobs on the 2-core machine; the limit leaves room for load.
     set_tests_properties(validate.${study}_smoke PROPERTIES
-      TIMEOUT 300 LABELS validate FIXTURES_REQUIRED ${study}_smoke)
+      TIMEOUT 300 LABELS validate FIXTURES_REQUIRED ${study}_smoke
+      FIXTURES_SETUP ${study}_report)
   endforeach()
+  # paper_figures carries an earlier report's analysis forward: from the smoke
+  # report alone, with no ensemble file in its work folder, it must draw the
+  # same figure tables and mark the ensembles carried; with --no-carry it must
+  # refuse (nothing to analyse).
+  set(pfs ${CMAKE_CURRENT_BINARY_DIR}/paper_figures_smoke)
+  set(pf ${PROJECT_SOURCE_DIR}/validate/paper_figures.py)
+  add_test(NAME validate.paper_figures_smoke_carry
+           COMMAND /bin/sh -c "rm -rf '${pfs}/carry' && mkdir -p '${pfs}/carry/work' && \
+cp -r '${pfs}/out' '${pfs}/carry/out' && \
+/usr/bin/python3 '${pf}' '$<TARGET_FILE:jamode>' '${pfs}/carry/work' '${pfs}/carry/out' \
+  --scale smoke --report-only && \
+for f in fig2_z_phi.csv fig3_gamma_J.csv fig4_sigma_hat_xy.csv fig4_fits.csv \
+  fig5_sigma_mean.csv; do cmp '${pfs}/out/'$f '${pfs}/carry/out/'$f || exit 1; done && \
+grep -q 'carried from an earlier report' '${pfs}/carry/out/timings.csv' && \
+grep -q '^Carried from an earlier' '${pfs}/carry/out/paper_vs_jamode.md' && \
+! /usr/bin/python3 '${pf}' '$<TARGET_FILE:jamode>' '${pfs}/carry/work' '${pfs}/carry/out' \
+  --scale smoke --report-only --no-carry")
+  set_tests_properties(validate.paper_figures_smoke_carry PROPERTIES
+    TIMEOUT 120 LABELS validate FIXTURES_REQUIRED paper_figures_report)
 endif()
 
 # validate/fire_vs_default.py on two N = 16 compression ensembles of two seeds

@@ -3,6 +3,7 @@
 
 Usage: /usr/bin/python3 validate/paper_figures.py JAMODE WORK_DIR OUT_DIR
                         [--scale smoke|quick|medium|full|fire128] [--jobs J] [--report-only]
+                        [--no-carry]
 
 Runs the ensembles each figure needs (ordinary jamode runs in WORK_DIR, so
 rerunning the command resumes them and --report-only analyses what is
@@ -31,6 +32,15 @@ there), takes every number from `jamode analyze --json`, `jamode compare
                           invocation's wall time for it
   json/                   the analyze, compare and nullspace outputs used
 Every PNG has a CSV of the plotted numbers beside it.
+
+An earlier report in OUT_DIR is carried forward: an ensemble whose file is
+absent from WORK_DIR (the HDF5 files are not committed, and a fresh machine
+has none) or holds fewer packings than json/analysis.json says it had keeps
+that earlier analysis, so a long study can be run a few ensembles at a time
+on different machines. Reruns of one command give the same bits, so the
+larger of the two is a superset of the smaller. Each carried ensemble is
+named in paper_vs_jamode.md and marked in timings.csv; --no-carry uses
+WORK_DIR's files only.
 
 The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
 --jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
@@ -384,6 +394,17 @@ def jamode_json(jamode, args, cwd, save=None):
     return nulls_to_nan(json.loads(done.stdout))
 
 
+def nan_to_null(doc):
+    """The inverse of nulls_to_nan, so that the JSON written is standard JSON."""
+    if isinstance(doc, float) and not math.isfinite(doc):
+        return None
+    if isinstance(doc, list):
+        return [nan_to_null(v) for v in doc]
+    if isinstance(doc, dict):
+        return {k: nan_to_null(v) for k, v in doc.items()}
+    return doc
+
+
 def nulls_to_nan(doc):
     """JSON null (a number jamode could not compute) as NaN, recursively."""
     if doc is None:
@@ -393,6 +414,80 @@ def nulls_to_nan(doc):
     if isinstance(doc, dict):
         return {k: nulls_to_nan(v) for k, v in doc.items()}
     return doc
+
+
+# ---- carrying an earlier report's analysis --------------------------------------
+
+GROUP_TABLES = ("groups", "status_counts", "quantities", "sigma_hat_xy_fits",
+                "sigma_hat_xy_histogram", "mobility", "mobility_histogram", "gamma_J_vs_phi_t")
+
+
+def read_previous(out_dir):
+    """The analysis and the timings rows an earlier report left in OUT_DIR, or
+    (None, {}) when there is none."""
+    doc, timings = None, {}
+    path = os.path.join(out_dir, "json", "analysis.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            doc = nulls_to_nan(json.load(f))
+        if not isinstance(doc, dict) or not isinstance(doc.get("groups"), list):
+            raise InputError(f"{path} is not an analysis written by this script")
+    path = os.path.join(out_dir, "timings.csv")
+    if os.path.exists(path):
+        with open(path, newline="") as f:
+            timings = {r["file"]: r for r in csv.DictReader(f)}
+    return doc, timings
+
+
+def group_files(g):
+    return tuple(sorted(str(g["files"]).split(" ")))
+
+
+def carry_over(doc, previous, wanted):
+    """doc with every group of the earlier analysis `previous` whose files are all
+    among `wanted` (this scale's CJ and SJ files) and that holds more packings
+    than the same files give now (absent: none), in place of the present one.
+    Files made again from the same seeds by the same command give the same bits,
+    so a group with more packings is a superset of one with fewer. Returns the
+    merged analysis and the carried file names."""
+    if not previous:
+        return doc, []
+    now = {group_files(g): g for g in doc.get("groups", [])}
+    in_now = {f: g for g in doc.get("groups", []) for f in group_files(g)}
+    carry, carried = [], []
+    for g in previous["groups"]:
+        files = group_files(g)
+        if not all(f in wanted for f in files):
+            continue
+        same = now.get(files)
+        if same is None and any(f in in_now for f in files):
+            # the files are grouped differently now: neither side is a superset
+            print(f"earlier analysis of {' '.join(files)}: grouped otherwise now; "
+                  "not carried", file=sys.stderr)
+            continue
+        if same is not None and int(same["packings"]) >= int(g["packings"]):
+            continue
+        carry.append(g)
+        carried += files
+    if not carry:
+        return doc, []
+    drop = {int(now[group_files(g)]["group"]) for g in carry if group_files(g) in now}
+    merged = {k: v for k, v in doc.items() if k not in GROUP_TABLES}
+    for t in GROUP_TABLES:
+        merged[t] = [r for r in doc.get(t, []) if int(r["group"]) not in drop]
+    next_id = max([int(g["group"]) for g in merged["groups"]] + [0]) + 1
+    for g in carry:
+        old_id = int(g["group"])
+        for t in GROUP_TABLES:
+            for r in previous.get(t, []):
+                if int(r["group"]) == old_id:
+                    merged[t].append(dict(r, group=next_id))
+        next_id += 1
+    notes = dict(merged.get("notes", previous.get("notes", {})))
+    notes["carried"] = [f"groups of {', '.join(sorted(carried))} carried from an earlier "
+                        "report's analysis (their files were absent or held fewer packings)"]
+    merged["notes"] = notes
+    return merged, sorted(carried)
 
 
 # ---- statistics from analyze's tables ----------------------------------------
@@ -868,7 +963,7 @@ def fit_text(f, fit):
             f"(n = {int(f[('gaussian', 'n')][0])})")
 
 
-def paper_table(sc, scale_name, f2, f3, f4fits, f5, ab, ns):
+def paper_table(sc, scale_name, f2, f3, f4fits, f5, ab, ns, carried=()):
     lines = []
 
     def row(fig, quantity, paper, paper_n, jamode, jamode_n):
@@ -1030,17 +1125,27 @@ def paper_table(sc, scale_name, f2, f3, f4fits, f5, ab, ns):
             "likelihood with asymptotic standard errors (`jamode analyze`). The paper gives "
             "no error bars; its N and counts are in the fourth column. SJ: phi_t = phi_J^i - D "
             "(the seed's own CJ phi_J minus D); Fig. 2 pools SJ over every D, as the paper "
-            "averages phi_alpha over i and alpha.", "",
-            "| Fig. | quantity | paper | paper's N, count | jamode | jamode's N, count |",
+            "averages phi_alpha over i and alpha.", ""]
+    if carried:
+        head += ["Carried from an earlier report's analysis (json/analysis.json; their files "
+                 "were not in the work folder, or held fewer packings): "
+                 + ", ".join(carried) + ".", ""]
+    head += ["| Fig. | quantity | paper | paper's N, count | jamode | jamode's N, count |",
             "|---|---|---|---|---|---|"]
     return "\n".join(head + lines) + "\n"
 
 
 # ---- main ---------------------------------------------------------------------
 
-def timings_rows(runs, work_dir, elapsed):
+def timings_rows(runs, work_dir, elapsed, carried=(), previous_timings=None):
+    """A row per run from its file's records; a carried file's row is the earlier
+    report's, marked so."""
     rows = []
     for r in runs:
+        if r["file"] in carried and previous_timings and r["file"] in previous_timings:
+            rows.append(dict(previous_timings[r["file"]], this_run_seconds=0.0,
+                             analysis="carried from an earlier report"))
+            continue
         rec = read_records(os.path.join(work_dir, r["file"]))
         walls = [w for _, w, _ in rec if math.isfinite(w)]
         st = {}
@@ -1052,7 +1157,8 @@ def timings_rows(runs, work_dir, elapsed):
                          statuses=" ".join(f"{k}:{v}" for k, v in sorted(st.items())),
                          wall_per_packing=float(np.mean(walls)) if walls else math.nan,
                          wall_sum=float(np.sum(walls)) if walls else math.nan,
-                         this_run_seconds=elapsed.get(r["file"], 0.0)))
+                         this_run_seconds=elapsed.get(r["file"], 0.0),
+                         analysis="this run" if rec else ""))
     return rows
 
 
@@ -1065,6 +1171,9 @@ def main():
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--report-only", action="store_true",
                     help="analyse the ensembles already in WORK_DIR; run nothing")
+    ap.add_argument("--no-carry", action="store_true",
+                    help="use only WORK_DIR's files, not the analysis an earlier report "
+                         "left in OUT_DIR")
     args = ap.parse_args()
     if args.jobs < 1:
         raise InputError(f"--jobs must be >= 1 (got {args.jobs})")
@@ -1074,6 +1183,7 @@ def main():
     make_output_dir(out_dir)
     json_dir = os.path.join(out_dir, "json")
     make_output_dir(json_dir)
+    previous, previous_timings = (None, {}) if args.no_carry else read_previous(out_dir)
     sc = SCALES[args.scale]
     runs = plan(sc)
     elapsed = {}
@@ -1099,10 +1209,21 @@ def main():
             continue
         if finished:  # a run that has only begun holds no packing yet
             present.append(r["file"])
-    if not present:
+    doc = (jamode_json(jamode, ["analyze"] + present, work_dir) if present
+           else {t: [] for t in GROUP_TABLES})
+    wanted = {r["file"] for r in runs if r["kind"] in ("cj", "sj")}
+    if args.no_carry:
+        carried = []
+    else:
+        doc, carried = carry_over(doc, previous, wanted)
+    for name in carried:
+        print(f"{name}: the earlier report's analysis is used (the file is absent or "
+              "holds fewer packings)", file=sys.stderr)
+    if not doc["groups"]:
         raise RuntimeError(f"no CJ or SJ ensembles in {work_dir}")
-    an = Analysis(jamode_json(jamode, ["analyze"] + present, work_dir,
-                              os.path.join(json_dir, "analysis.json")))
+    with open(os.path.join(json_dir, "analysis.json"), "w") as f:
+        json.dump(nan_to_null(doc), f, indent=1)
+    an = Analysis(doc)
     f2 = fig2_rows(sc, an, runs)
     plot_fig2(f2, out_dir)
     f3 = plot_fig3(sc, an, runs, out_dir)
@@ -1113,11 +1234,12 @@ def main():
     plot_fig5(f5, out_dir)
     ab = do_ab(sc, jamode, work_dir, out_dir, json_dir)
     ns = do_nullspace(sc, jamode, work_dir, out_dir, json_dir, ab)
-    table = paper_table(sc, args.scale, f2, f3, f4, f5, ab, ns)
+    table = paper_table(sc, args.scale, f2, f3, f4, f5, ab, ns, carried)
     with open(os.path.join(out_dir, "paper_vs_jamode.md"), "w") as f:
         f.write(table)
     print("wrote", os.path.join(out_dir, "paper_vs_jamode.md"))
-    write_csv(os.path.join(out_dir, "timings.csv"), timings_rows(runs, work_dir, elapsed))
+    write_csv(os.path.join(out_dir, "timings.csv"),
+              timings_rows(runs, work_dir, elapsed, carried, previous_timings))
     total = time.monotonic() - start
     print(f"wall time: {run_seconds:.0f} s running ensembles, {total - run_seconds:.0f} s "
           f"analysing and drawing, {total:.0f} s in all")
