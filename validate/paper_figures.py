@@ -75,7 +75,7 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           at mu = 0.1 over N = 16 (the medium scale's counts and offsets),
           32 (CJ 20, SJ 20 at D = 0.005, 0.01 as validate/results/
           ensemble_n32, and 0.02), 64 (CJ 50, SJ 50 at D = 0.005 and 0.01)
-          and 128: SPEC's labelled fast
+          and 128 (D = 0.005 and 0.01): SPEC's labelled fast
           mode, certified under the strict rule, but a different (inertial)
           path to each frictional packing than the default's; no A/B or
           null space (those are N = 16 studies)
@@ -160,6 +160,7 @@ def _fire128():
            (32, 0.1): (20, {0.005: 20, 0.01: 20, 0.02: 20}),
            (64, 0.1): (50, {0.005: 50, 0.01: 50})}
     ens.update({(128, mu): (50, {0.005: 50}) for mu in FULL_MU})
+    ens[(128, 0.1)] = (50, {0.005: 50, 0.01: 50})  # two offsets for Fig. 3(b) at N = 128
     fire = ["--integrator", "fire"]
     return scale("fire_", fire, fire, ens, fig2=(128, FULL_MU), fig3a=(128, FULL_MU),
                  fig3b=(0.1, [16, 32, 64, 128]), fig4=(128, [0.0, 0.1, 1.0]),
