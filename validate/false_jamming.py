@@ -2,7 +2,7 @@
 """False jamming: the paper's stopping rule against jamode's strict one.
 
 Usage: /usr/bin/python3 validate/false_jamming.py JAMODE WORK_DIR OUT_DIR
-                        [--scale smoke|quick|full] [--jobs J] [--report-only]
+                        [--scale smoke|quick|full|large] [--jobs J] [--report-only]
 
 For every (N, mu) of the scale, runs the compression protocol (SPEC 6.1:
 RSA at phi0 = 0.3, dphi = 1e-4 with bisection, U_tol = 1e-16) on the same
