@@ -189,6 +189,10 @@ grep -q '^Carried from an earlier' '${pfs}/carry/out/paper_vs_jamode.md' && \
   --scale smoke --report-only --no-carry")
   set_tests_properties(validate.paper_figures_smoke_carry PROPERTIES
     TIMEOUT 120 LABELS validate FIXTURES_REQUIRED paper_figures_report)
+  # The carry-forward's rules on synthetic analyses (no jamode run).
+  add_test(NAME validate.paper_figures_carry_unit
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_paper_figures_carry.py)
+  set_tests_properties(validate.paper_figures_carry_unit PROPERTIES TIMEOUT 60 LABELS validate)
 endif()
 
 # validate/fire_vs_default.py on two N = 16 compression ensembles of two seeds

@@ -39,8 +39,10 @@ has none) or holds fewer packings than json/analysis.json says it had keeps
 that earlier analysis, so a long study can be run a few ensembles at a time
 on different machines. Reruns of one command give the same bits, so the
 larger of the two is a superset of the smaller. Each carried ensemble is
-named in paper_vs_jamode.md and marked in timings.csv; --no-carry uses
-WORK_DIR's files only.
+named in paper_vs_jamode.md and marked in timings.csv. A run (not
+--report-only) does not make again an ensemble that is complete in that
+analysis and absent from WORK_DIR, unless protocol A or B or the null-space
+study needs its file. --no-carry uses WORK_DIR's files only.
 
 The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
 --jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
@@ -311,13 +313,20 @@ def mean_wall(path):
     return (float(np.mean(walls)), len(walls)) if walls else (math.nan, 0)
 
 
-def per_packing_seconds(run, work_dir, runs):
-    """Measured mean wall seconds per packing: this file's; else that of the other
+def per_packing_seconds(run, work_dir, runs, prior=None):
+    """Measured mean wall seconds per packing: this file's; else the earlier
+    report's for this file (prior: its timings rows by file); else that of the other
     files of the same kind and N (and offset, for SJ) in WORK_DIR; for SJ else the
     CJ time (measured or tabled) times SJ_FACTOR; else the built-in table."""
     own, k = mean_wall(os.path.join(work_dir, run["file"]))
     if k:
         return own, "this file"
+    try:
+        earlier = float((prior or {}).get(run["file"], {}).get("wall_per_packing", "nan"))
+    except ValueError:
+        earlier = math.nan
+    if math.isfinite(earlier):
+        return earlier, "the earlier report's timings.csv"
 
     def measured(select):
         walls = [mean_wall(os.path.join(work_dir, r["file"])) for r in runs
@@ -340,13 +349,15 @@ def per_packing_seconds(run, work_dir, runs):
     return table_seconds(run["kind"], run["N"], run.get("fire", False)), "built-in table"
 
 
-def estimate(runs, work_dir, jobs):
+def estimate(runs, work_dir, jobs, skip=(), prior=None):
     print("estimate (wall time at --jobs %d, from mean wall seconds per packing):" % jobs)
     total = 0.0
     for r in runs:
+        if r["file"] in skip:
+            continue
         done = len(read_records(os.path.join(work_dir, r["file"])))
         todo = max(0, expected_packings(r, work_dir) - done)
-        sec, source = per_packing_seconds(r, work_dir, runs)
+        sec, source = per_packing_seconds(r, work_dir, runs, prior)
         t = todo * sec / (jobs if r["kind"] in ("cj", "sj", "B") else 1)
         total += t
         if todo:
@@ -442,6 +453,27 @@ def read_previous(out_dir):
 
 def group_files(g):
     return tuple(sorted(str(g["files"]).split(" ")))
+
+
+def complete_elsewhere(runs, work_dir, previous, sc):
+    """The CJ and SJ files of the plan that need not run again: absent from
+    WORK_DIR, complete (count packings) in the earlier report's analysis, and
+    the source of no A or B run and of no null-space study, which need the file
+    itself."""
+    if not previous:
+        return set()
+    counts = {}
+    for g in previous["groups"]:
+        files = group_files(g)
+        if len(files) == 1:
+            counts[files[0]] = int(g["packings"])
+    needed = {r["source"] for r in runs if r["kind"] in ("A", "B")}
+    if sc["nullspace"] is not None:
+        needed.add(cj_name(sc, *sc["nullspace"]))
+    return {r["file"] for r in runs
+            if r["kind"] in ("cj", "sj") and r["file"] not in needed
+            and not os.path.exists(os.path.join(work_dir, r["file"]))
+            and counts.get(r["file"], 0) >= r["count"]}
 
 
 def carry_over(doc, previous, wanted):
@@ -1190,8 +1222,14 @@ def main():
     elapsed = {}
     start = time.monotonic()
     if not args.report_only:
-        estimate(runs, work_dir, args.jobs)
+        done_elsewhere = complete_elsewhere(runs, work_dir, previous, sc)
+        for name in sorted(done_elsewhere):
+            print(f"{name}: complete in the earlier report's analysis; not run again "
+                  "(--no-carry runs it)")
+        estimate(runs, work_dir, args.jobs, done_elsewhere, previous_timings)
         for r in runs:
+            if r["file"] in done_elsewhere:
+                continue
             t0 = time.monotonic()
             execute(r, sc, jamode, work_dir, args.jobs)
             elapsed[r["file"]] = time.monotonic() - t0
