@@ -1179,7 +1179,16 @@ def timings_rows(runs, work_dir, elapsed, carried=(), previous_timings=None):
             rows.append(dict(previous_timings[r["file"]], this_run_seconds=0.0,
                              analysis="carried from an earlier report"))
             continue
-        rec = read_records(os.path.join(work_dir, r["file"]))
+        try:
+            rec = read_records(os.path.join(work_dir, r["file"]))
+        except OSError:  # a run still writing it (HDF5's file lock), left out above
+            rows.append(dict(file=r["file"], kind=r["kind"], N=r["N"], mu=r["mu"],
+                             offset="" if r["offset"] is None else r["offset"],
+                             count=r["count"], packings="", statuses="",
+                             wall_per_packing=math.nan, wall_sum=math.nan,
+                             this_run_seconds=elapsed.get(r["file"], 0.0),
+                             analysis="left out: being written"))
+            continue
         walls = [w for _, w, _ in rec if math.isfinite(w)]
         st = {}
         for s, _, _ in rec:
