@@ -42,7 +42,9 @@ larger of the two is a superset of the smaller. Each carried ensemble is
 named in paper_vs_jamode.md and marked in timings.csv. A run (not
 --report-only) does not make again an ensemble that is complete in that
 analysis and absent from WORK_DIR, unless protocol A or B or the null-space
-study needs its file. --no-carry uses WORK_DIR's files only.
+study needs its file. --no-carry uses WORK_DIR's files only; use it after
+a change to the engine, since a carried analysis does not record which
+jamode made it.
 
 The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
 --jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
