@@ -317,7 +317,9 @@ def mean_wall(path):
 
 def per_packing_seconds(run, work_dir, runs, prior=None):
     """Measured mean wall seconds per packing: this file's; else the earlier
-    report's for this file (prior: its timings rows by file); else that of the other
+    report's for this file (prior: its timings rows by file), or for the same
+    kind and N at the nearest smaller mu (the cost grows with mu at mu >= 0.3 in
+    every measured ensemble, so that is a low guess); else that of the other
     files of the same kind and N (and offset, for SJ) in WORK_DIR; for SJ else the
     CJ time (measured or tabled) times SJ_FACTOR; else the built-in table."""
     own, k = mean_wall(os.path.join(work_dir, run["file"]))
@@ -329,6 +331,18 @@ def per_packing_seconds(run, work_dir, runs, prior=None):
         earlier = math.nan
     if math.isfinite(earlier):
         return earlier, "the earlier report's timings.csv"
+    below = []  # the same kind and N at the nearest smaller mu, in the earlier report
+    for row in (prior or {}).values():
+        try:
+            wall, mu = float(row.get("wall_per_packing", "nan")), float(row["mu"])
+            same = row["kind"] == run["kind"] and int(row["N"]) == run["N"]
+        except (KeyError, ValueError):
+            continue
+        if same and mu < run["mu"] and math.isfinite(wall):
+            below.append((mu, wall))
+    if below:
+        mu, wall = max(below)
+        return wall, f"the earlier report's at mu = {mu_text(mu)}"
 
     def measured(select):
         walls = [mean_wall(os.path.join(work_dir, r["file"])) for r in runs

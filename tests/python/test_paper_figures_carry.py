@@ -130,5 +130,23 @@ class CompleteElsewhere(unittest.TestCase):
             self.assertEqual(pf.complete_elsewhere(self.runs, work, None, self.sc), set())
 
 
+class EstimateFromEarlierTimings(unittest.TestCase):
+    def test_own_then_nearest_smaller_mu_then_table(self):
+        sc = pf.SCALES["fire128"]
+        runs = pf.plan(sc)
+        cj = {r["mu"]: r for r in runs if r["kind"] == "cj" and r["N"] == 128}
+        prior = {cj[3.0]["file"]: dict(file=cj[3.0]["file"], kind="cj", N="128", mu="3.0",
+                                       wall_per_packing="200.0"),
+                 cj[1.0]["file"]: dict(file=cj[1.0]["file"], kind="cj", N="128", mu="1.0",
+                                       wall_per_packing="nan")}
+        with tempfile.TemporaryDirectory() as work:
+            sec, source = pf.per_packing_seconds(cj[3.0], work, runs, prior)
+            self.assertEqual((sec, source), (200.0, "the earlier report's timings.csv"))
+            sec, source = pf.per_packing_seconds(cj[10.0], work, runs, prior)
+            self.assertEqual((sec, source), (200.0, "the earlier report's at mu = 3"))
+            sec, source = pf.per_packing_seconds(cj[0.1], work, runs, prior)
+            self.assertEqual(source, "built-in table")  # no smaller mu with a time
+
+
 if __name__ == "__main__":
     unittest.main()
