@@ -315,6 +315,14 @@ def mean_wall(path):
     return (float(np.mean(walls)), len(walls)) if walls else (math.nan, 0)
 
 
+def timing_wall(row):
+    """wall_per_packing of a timings.csv row, NaN when it has none."""
+    try:
+        return float(row.get("wall_per_packing", "nan"))
+    except ValueError:
+        return math.nan
+
+
 def per_packing_seconds(run, work_dir, runs, prior=None):
     """Measured mean wall seconds per packing: this file's; else the earlier
     report's for this file (prior: its timings rows by file), or for the same
@@ -325,21 +333,19 @@ def per_packing_seconds(run, work_dir, runs, prior=None):
     own, k = mean_wall(os.path.join(work_dir, run["file"]))
     if k:
         return own, "this file"
-    try:
-        earlier = float((prior or {}).get(run["file"], {}).get("wall_per_packing", "nan"))
-    except ValueError:
-        earlier = math.nan
+    prior = prior or {}
+    earlier = timing_wall(prior.get(run["file"], {}))
     if math.isfinite(earlier):
         return earlier, "the earlier report's timings.csv"
     below = []  # the same kind and N at the nearest smaller mu, in the earlier report
-    for row in (prior or {}).values():
+    for row in prior.values():
         try:
-            wall, mu = float(row.get("wall_per_packing", "nan")), float(row["mu"])
             same = row["kind"] == run["kind"] and int(row["N"]) == run["N"]
+            mu = float(row["mu"])
         except (KeyError, ValueError):
             continue
-        if same and mu < run["mu"] and math.isfinite(wall):
-            below.append((mu, wall))
+        if same and mu < run["mu"] and math.isfinite(timing_wall(row)):
+            below.append((mu, timing_wall(row)))
     if below:
         mu, wall = max(below)
         return wall, f"the earlier report's at mu = {mu_text(mu)}"
@@ -502,7 +508,7 @@ def carry_over(doc, previous, wanted):
     if not previous:
         return doc, []
     now = {group_files(g): g for g in doc.get("groups", [])}
-    in_now = {f: g for g in doc.get("groups", []) for f in group_files(g)}
+    in_now = {f for g in doc.get("groups", []) for f in group_files(g)}
     carry, carried = [], []
     for g in previous["groups"]:
         files = group_files(g)
@@ -1196,27 +1202,21 @@ def timings_rows(runs, work_dir, elapsed, carried=(), previous_timings=None):
                              analysis="carried from an earlier report"))
             continue
         try:
-            rec = read_records(os.path.join(work_dir, r["file"]))
+            rec, note = read_records(os.path.join(work_dir, r["file"])), None
         except OSError:  # a run still writing it (HDF5's file lock), left out above
-            rows.append(dict(file=r["file"], kind=r["kind"], N=r["N"], mu=r["mu"],
-                             offset="" if r["offset"] is None else r["offset"],
-                             count=r["count"], packings="", statuses="",
-                             wall_per_packing=math.nan, wall_sum=math.nan,
-                             this_run_seconds=elapsed.get(r["file"], 0.0),
-                             analysis="left out: being written"))
-            continue
+            rec, note = [], "left out: being written"
         walls = [w for _, w, _ in rec if math.isfinite(w)]
         st = {}
         for s, _, _ in rec:
             st[s] = st.get(s, 0) + 1
         rows.append(dict(file=r["file"], kind=r["kind"], N=r["N"], mu=r["mu"],
                          offset="" if r["offset"] is None else r["offset"], count=r["count"],
-                         packings=len(rec),
+                         packings="" if note else len(rec),
                          statuses=" ".join(f"{k}:{v}" for k, v in sorted(st.items())),
                          wall_per_packing=float(np.mean(walls)) if walls else math.nan,
                          wall_sum=float(np.sum(walls)) if walls else math.nan,
                          this_run_seconds=elapsed.get(r["file"], 0.0),
-                         analysis="this run" if rec else ""))
+                         analysis=note or ("this run" if rec else "")))
     return rows
 
 
