@@ -182,7 +182,7 @@ cp -r '${pfs}/out' '${pfs}/carry/out' && \
 /usr/bin/python3 '${pf}' '$<TARGET_FILE:jamode>' '${pfs}/carry/work' '${pfs}/carry/out' \
   --scale smoke --report-only && \
 for f in fig2_z_phi.csv fig3_gamma_J.csv fig4_sigma_hat_xy.csv fig4_fits.csv \
-  fig5_sigma_mean.csv; do cmp '${pfs}/out/'$f '${pfs}/carry/out/'$f || exit 1; done && \
+  fig5_sigma_mean.csv fig2_isostatic_margin.csv; do cmp '${pfs}/out/'$f '${pfs}/carry/out/'$f || exit 1; done && \
 grep -q 'carried from an earlier report' '${pfs}/carry/out/timings.csv' && \
 grep -q '^Carried from an earlier' '${pfs}/carry/out/paper_vs_jamode.md' && \
 ! /usr/bin/python3 '${pf}' '$<TARGET_FILE:jamode>' '${pfs}/carry/work' '${pfs}/carry/out' \

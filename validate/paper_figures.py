@@ -14,6 +14,10 @@ there), takes every number from `jamode analyze --json`, `jamode compare
                           targets phi_t = phi_J^i - D of Fig. 3, as the paper
                           averages phi_alpha^i over i and alpha (error bars:
                           standard errors)
+  fig2_isostatic_margin.csv
+                          the same packings against generalized
+                          isostaticity: per mu > 0 and protocol, <z>, the
+                          sliding fraction, n_m and the margin <z> - 3 - n_m
   fig3_gamma_J.png        <gamma_J> against <phi_t>: (a) per mu at one N,
                           (b) per N at one mu, with CJ's <phi_J> dashed
   fig4_sigma_hat_xy.png   P(Sigma_hat_xy) per mu: CJ with its Gaussian fit,
@@ -31,6 +35,7 @@ there), takes every number from `jamode analyze --json`, `jamode compare
                           seconds per packing from the records, and this
                           invocation's wall time for it
   json/                   the analyze, compare and nullspace outputs used
+  partial/                the unfinished ensembles' files (see below)
 Every PNG has a CSV of the plotted numbers beside it.
 
 An earlier report in OUT_DIR is carried forward: an ensemble whose file is
@@ -45,6 +50,13 @@ analysis and absent from WORK_DIR, unless protocol A or B or the null-space
 study needs its file. --no-carry uses WORK_DIR's files only; use it after
 a change to the engine, since a carried analysis does not record which
 jamode made it.
+
+An analysis cannot be resumed, so a file that holds some but not all of its
+packings when the report is made (a run stopped or killed part way) is also
+kept, xz-compressed, as OUT_DIR/partial/<file>.xz. The next invocation on a
+machine whose WORK_DIR lacks the file unpacks it there first, and the run
+resumes it; the kept copy is dropped once the file is complete. --no-carry
+restores nothing.
 
 The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
 --jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
@@ -91,7 +103,9 @@ if a jamode run fails to start or exits non-zero, 2 on bad arguments.
 """
 import argparse
 import csv
+import io
 import json
+import lzma
 import math
 import os
 import subprocess
@@ -545,6 +559,85 @@ def carry_over(doc, previous, wanted):
     return merged, sorted(carried)
 
 
+# ---- partial ensembles kept in OUT_DIR between machines -----------------------
+
+PARTIAL_DIR = "partial"
+
+
+def partial_path(out_dir, name):
+    return os.path.join(out_dir, PARTIAL_DIR, name + ".xz")
+
+
+def count_packings(data):
+    """Packings in a jamode file given as bytes."""
+    with h5py.File(io.BytesIO(data), "r") as f:
+        return len(f["packings"]) if "packings" in f else 0
+
+
+def restore_partials(runs, work_dir, out_dir):
+    """Unpack OUT_DIR/partial/<file>.xz into WORK_DIR for every CJ and SJ file of
+    the plan that WORK_DIR lacks, so that the run resumes it (jamode checks that
+    the file holds a run of the same parameters). Returns the restored names."""
+    restored = []
+    for r in runs:
+        src, dst = partial_path(out_dir, r["file"]), os.path.join(work_dir, r["file"])
+        if r["kind"] not in ("cj", "sj") or not os.path.exists(src) or os.path.exists(dst):
+            continue
+        with lzma.open(src) as f:
+            data = f.read()
+        tmp = dst + ".partial-restore"
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, dst)
+        restored.append(r["file"])
+        print(f"{r['file']}: restored from {os.path.relpath(src, out_dir)} "
+              f"({count_packings(data)} of {r['count']} packings); a run resumes it",
+              file=sys.stderr)
+    return restored
+
+
+def save_partials(runs, work_dir, out_dir):
+    """Keep every CJ and SJ file of WORK_DIR that holds some but not all of its
+    packings as OUT_DIR/partial/<file>.xz (a killed or stopped run's work, which
+    the analysis alone cannot resume), and drop the kept copy of a file that is
+    now complete. A kept copy is never replaced by one with fewer packings.
+    Returns (kept, dropped) names."""
+    kept, dropped = [], []
+    for r in runs:
+        path, keep = os.path.join(work_dir, r["file"]), partial_path(out_dir, r["file"])
+        if r["kind"] not in ("cj", "sj") or not os.path.exists(path):
+            continue
+        try:
+            n = len(read_records(path))
+        except OSError:  # being written; its kept copy (if any) stays
+            continue
+        if n >= r["count"]:
+            if os.path.exists(keep):
+                os.remove(keep)
+                dropped.append(r["file"])
+            continue
+        if n == 0:
+            continue
+        with open(path, "rb") as f:
+            data = f.read()
+        if os.path.exists(keep):
+            with lzma.open(keep) as f:
+                if count_packings(f.read()) >= n:
+                    continue
+        make_output_dir(os.path.dirname(keep))
+        tmp = keep + ".partial-write"
+        with lzma.open(tmp, "wb", preset=9) as f:
+            f.write(data)
+        os.replace(tmp, keep)
+        kept.append(r["file"])
+        print(f"{r['file']}: {n} of {r['count']} packings kept as "
+              f"{os.path.relpath(keep, out_dir)}", file=sys.stderr)
+    if os.path.isdir(os.path.join(out_dir, PARTIAL_DIR)) and not os.listdir(
+            os.path.join(out_dir, PARTIAL_DIR)):
+        os.rmdir(os.path.join(out_dir, PARTIAL_DIR))
+    return kept, dropped
+
+
 # ---- statistics from analyze's tables ----------------------------------------
 
 class Analysis:
@@ -656,6 +749,45 @@ def fig2_rows(sc, an, runs):
                              sj_offsets=" ".join(f"{float(str(g['phi_t'])[6:]):g}"
                                                  for g in sjs),
                              rel_dev=rel, rel_dev_se=rel_se))
+    return rows
+
+
+def isostatic_rows(sc, an, runs):
+    """Fig. 2's packings against generalized isostaticity (Shundyak, van Hecke
+    and van Saarloos, PRE 75, 010301 (2007)): a frictional disk has 3 degrees
+    of freedom, a sticking contact imposes 2 constraints and a sliding one
+    (fully mobilized, |f_t| = mu f_n) 1, so a stable packing has z >= 3 + n_m,
+    n_m the sliding contacts per non-rattler disk. Per mu > 0 and protocol
+    (SJ pooled over its offsets): <z>, the sliding fraction f_s of the
+    load-bearing contacts z counts, n_m = f_s <z>/2 (N' = 2 N_c/<z>, to second
+    order in z's spread) and the margin <z> - 3 - n_m. margin_se: z's se times
+    (1 - f_s/2) with a Poisson count on the sliding contacts, in quadrature;
+    contacts within one packing are not independent, so it is a lower bound."""
+    n, mus = sc["fig2"]
+    rows = []
+    for mu in mus:
+        if mu <= 0:
+            continue
+        cj = an.group_of(cj_name(sc, n, mu))
+        sjs = [g for g in (an.group_of(r["file"]) for r in runs
+                           if r["kind"] == "sj" and r["N"] == n and r["mu"] == mu) if g]
+        for side, groups in (("cj", [cj] if cj else []), ("sj", sjs)):
+            z = pooled([an.quantity(g["group"], "z") for g in groups])
+            contacts = sliding = 0
+            for g in groups:
+                m = an.rows("mobility", g["group"])
+                if m:
+                    contacts += int(m[0]["contacts"])
+                    sliding += int(m[0]["sliding"])
+            if z["n"] == 0 or contacts == 0:
+                continue
+            f = sliding / contacts
+            n_m = f * z["mean"] / 2
+            zse = z["se"] if math.isfinite(z["se"]) else 0.0
+            se = math.hypot(zse * (1 - f / 2), n_m / math.sqrt(sliding) if sliding else 0.0)
+            rows.append(dict(N=n, mu=mu, protocol=side, n=z["n"], z=z["mean"], z_se=z["se"],
+                             contacts=contacts, sliding=sliding, sliding_fraction=f, n_m=n_m,
+                             margin=z["mean"] - 3 - n_m, margin_se=se))
     return rows
 
 
@@ -1244,6 +1376,8 @@ def main():
     previous, previous_timings = (None, {}) if args.no_carry else read_previous(out_dir)
     sc = SCALES[args.scale]
     runs = plan(sc)
+    if not args.no_carry:
+        restore_partials(runs, work_dir, out_dir)
     elapsed = {}
     start = time.monotonic()
     if not args.report_only:
@@ -1289,6 +1423,7 @@ def main():
         json.dump(nan_to_null(doc), f, indent=1)
     an = Analysis(doc)
     f2 = fig2_rows(sc, an, runs)
+    write_csv(os.path.join(out_dir, "fig2_isostatic_margin.csv"), isostatic_rows(sc, an, runs))
     plot_fig2(f2, out_dir)
     f3 = plot_fig3(sc, an, runs, out_dir)
     f4 = plot_fig4(sc, an, runs, out_dir)
@@ -1304,6 +1439,7 @@ def main():
     print("wrote", os.path.join(out_dir, "paper_vs_jamode.md"))
     write_csv(os.path.join(out_dir, "timings.csv"),
               timings_rows(runs, work_dir, elapsed, carried, previous_timings))
+    save_partials(runs, work_dir, out_dir)
     total = time.monotonic() - start
     print(f"wall time: {run_seconds:.0f} s running ensembles, {total - run_seconds:.0f} s "
           f"analysing and drawing, {total:.0f} s in all")

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Unit tests of validate/paper_figures.py's carry-forward of an earlier report:
 which groups of an earlier analysis replace the present ones, how they are
-renumbered, and which ensembles a run need not make again. Synthetic analyses;
-no jamode run.
+renumbered, which ensembles a run need not make again, and how an unfinished
+ensemble's file is kept in OUT_DIR and restored on another machine. Synthetic
+analyses and files; no jamode run.
 
 Usage: /usr/bin/python3 tests/python/test_paper_figures_carry.py [-v]
 """
@@ -146,6 +147,89 @@ class EstimateFromEarlierTimings(unittest.TestCase):
             self.assertEqual((sec, source), (200.0, "the earlier report's at mu = 3"))
             sec, source = pf.per_packing_seconds(cj[0.1], work, runs, prior)
             self.assertEqual(source, "built-in table")  # no smaller mu with a time
+
+
+class IsostaticMargin(unittest.TestCase):
+    def test_margin_counts_a_sliding_contact_as_one_constraint(self):
+        sc = pf.SCALES["fire128"]
+        runs = pf.plan(sc)
+        cj = pf.cj_name(sc, 128, 0.1)
+        sj = [pf.sj_name(sc, 128, 0.1, d) for d in (0.005, 0.01)]
+        doc = analysis([(1, cj, 10, 3.6), (2, sj[0], 10, 3.5), (3, sj[1], 10, 3.5),
+                        (4, pf.cj_name(sc, 128, 0.0), 10, 4.0)])
+        for gid, contacts, sliding in ((1, 1000, 40), (2, 900, 90), (3, 100, 10),
+                                       (4, 1000, 0)):
+            doc["mobility"].append(dict(group=gid, contacts=contacts, sliding=sliding))
+        rows = {(r["mu"], r["protocol"]): r for r in pf.isostatic_rows(sc, pf.Analysis(doc),
+                                                                       runs)}
+        self.assertEqual(set(rows), {(0.1, "cj"), (0.1, "sj")})  # mu = 0 has no cone
+        c, s = rows[(0.1, "cj")], rows[(0.1, "sj")]
+        self.assertAlmostEqual(c["n_m"], 0.04 * 3.6 / 2)
+        self.assertAlmostEqual(c["margin"], 3.6 - 3 - 0.04 * 3.6 / 2)
+        self.assertEqual((s["n"], s["contacts"], s["sliding"]), (20, 1000, 100))  # pooled
+        self.assertAlmostEqual(s["margin"], 3.5 - 3 - 0.1 * 3.5 / 2)
+        self.assertGreater(s["margin_se"], s["z_se"] * (1 - 0.05))
+
+
+def fake_ensemble(path, n):
+    """A file shaped like jamode's as far as the script reads it: n packings."""
+    import h5py
+    with h5py.File(path, "w") as f:
+        g = f.create_group("packings")
+        for i in range(1, n + 1):
+            p = g.create_group(f"{i:06d}")
+            p.attrs["status"] = "jammed_certified"
+            p.attrs["wall_seconds"] = 1.0
+            p.attrs["protocol"] = "compress"
+
+
+class PartialFiles(unittest.TestCase):
+    def setUp(self):
+        self.sc = pf.SCALES["fire128"]
+        self.runs = pf.plan(self.sc)
+        self.cj = pf.cj_name(self.sc, 128, 3.0)
+        self.sj = pf.sj_name(self.sc, 128, 1.0, 0.005)
+        self.tmp = tempfile.TemporaryDirectory()
+        self.work = os.path.join(self.tmp.name, "work")
+        self.out = os.path.join(self.tmp.name, "out")
+        os.makedirs(self.work)
+        os.makedirs(self.out)
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def count(self, name):
+        return len(pf.read_records(os.path.join(self.work, name)))
+
+    def test_unfinished_file_round_trips_to_a_fresh_work_dir(self):
+        fake_ensemble(os.path.join(self.work, self.cj), 16)
+        fake_ensemble(os.path.join(self.work, self.sj), 50)  # complete: not kept
+        kept, dropped = pf.save_partials(self.runs, self.work, self.out)
+        self.assertEqual((kept, dropped), ([self.cj], []))
+        self.assertTrue(os.path.exists(pf.partial_path(self.out, self.cj)))
+        self.assertFalse(os.path.exists(pf.partial_path(self.out, self.sj)))
+        fresh = os.path.join(self.tmp.name, "fresh")
+        os.makedirs(fresh)
+        self.assertEqual(pf.restore_partials(self.runs, fresh, self.out), [self.cj])
+        with open(os.path.join(self.work, self.cj), "rb") as a, \
+                open(os.path.join(fresh, self.cj), "rb") as b:
+            self.assertEqual(a.read(), b.read())
+        # a file already in WORK_DIR is never replaced
+        self.assertEqual(pf.restore_partials(self.runs, fresh, self.out), [])
+
+    def test_kept_copy_is_dropped_when_complete_and_never_shrinks(self):
+        path = os.path.join(self.work, self.cj)
+        fake_ensemble(path, 20)
+        pf.save_partials(self.runs, self.work, self.out)
+        fake_ensemble(path, 10)  # fewer than the kept copy: the copy stays
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([], []))
+        fresh = os.path.join(self.tmp.name, "fresh")
+        os.makedirs(fresh)
+        pf.restore_partials(self.runs, fresh, self.out)
+        self.assertEqual(len(pf.read_records(os.path.join(fresh, self.cj))), 20)
+        fake_ensemble(path, 50)
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([], [self.cj]))
+        self.assertFalse(os.path.exists(os.path.join(self.out, pf.PARTIAL_DIR)))
 
 
 if __name__ == "__main__":
