@@ -147,8 +147,8 @@ int main(int argc, char** argv) {
   // --only takes one method or a comma-separated list of them.
   auto wanted = [&](const std::string& method) {
     if (only.empty()) return true;
-    const std::string list = "," + only + ",";
-    return list.find("," + method + ",") != std::string::npos;
+    const std::string methods = "," + only + ",";
+    return methods.find("," + method + ",") != std::string::npos;
   };
 
   std::printf("%5s %4s %5s %6s %-11s %-16s %-10s %8s %9s %8s %7s %6s %7s %6s %6s %6s %6s %5s %12s %9s %9s %4s\n",

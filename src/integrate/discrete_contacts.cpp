@@ -64,13 +64,16 @@ void follow_geometry(const Scene& scene, const std::vector<CandidatePair>& neigh
 
 void reset_and_compute_forces(const Scene& scene, const std::vector<Vec2>& positions,
                               std::vector<Contact>& contacts, std::vector<Vec2>& force,
-                              std::vector<double>& torque, EventCounts& events) {
+                              std::vector<double>& torque, EventCounts& events,
+                              ContactTotals* totals) {
   // Part of the step, done once per step by the integrator itself, so no
   // force evaluation elsewhere changes xi.
   const Packing& p = *scene.frame;
   const ContactLaw& law = scene.law;
   std::fill(force.begin(), force.end(), Vec2{});
   std::fill(torque.begin(), torque.end(), 0.0);
+  double energy = 0.0, excess = 0.0;
+  if (totals) totals->fn.resize(contacts.size());
   for_each_contact(
       p.box, p.diameters, contacts, law,
       [&](std::int32_t i) { return positions[static_cast<std::size_t>(i)]; },
@@ -93,7 +96,16 @@ void reset_and_compute_forces(const Scene& scene, const std::vector<Vec2>& posit
         force[j] -= f.force_i;
         torque[i] += f.torque;
         torque[j] += f.torque;
+        if (totals) {  // as ResidualMonitor forms them from the packing
+          totals->fn[c] = f.fn;
+          energy += f.energy_normal + f.energy_tangential;
+          excess = std::max(excess, -coulomb_margin(law, f.fn, contacts[c].xi));
+        }
       });
+  if (totals) {
+    totals->energy = energy;
+    totals->max_coulomb_excess = excess;
+  }
 }
 
 }  // namespace jamode::discrete

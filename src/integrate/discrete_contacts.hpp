@@ -23,6 +23,7 @@
 
 #include "jamode/contact/contact_law.hpp"
 #include "jamode/geometry/cell_list.hpp"
+#include "jamode/integrate/integrator.hpp"
 #include "jamode/packing/packing.hpp"
 #include "jamode/system/disk_system.hpp"
 
@@ -64,9 +65,11 @@ void follow_geometry(const Scene& scene, const std::vector<CandidatePair>& neigh
 
 /// The Coulomb reset of every contact at `positions` (the paper's rule; it
 /// needs f_n there, which this pass forms anyway), then the net force and
-/// torque on every disk. Stick/slip changes are added to `events`.
+/// torque on every disk. Stick/slip changes are added to `events`. With
+/// `totals`, also f_n, U and the Coulomb excess after the reset.
 void reset_and_compute_forces(const Scene& scene, const std::vector<Vec2>& positions,
                               std::vector<Contact>& contacts, std::vector<Vec2>& force,
-                              std::vector<double>& torque, EventCounts& events);
+                              std::vector<double>& torque, EventCounts& events,
+                              ContactTotals* totals = nullptr);
 
 }  // namespace jamode::discrete

@@ -78,6 +78,7 @@ void FireIntegrator::initialize(DiskSystem& system, double t0) {
   max_step_length_ = 0.5 * *small;
   cutoff_ = *large + options_.skin;
 
+  published_ = false;
   // FIRE starts from rest.
   now_.position = p.positions;
   now_.angle = frictional_ ? p.angles : std::vector<double>(n, 0.0);
@@ -125,7 +126,7 @@ void FireIntegrator::move(double h, EventCounts& events) {
   discrete::follow_geometry(scene, neighbours_, now_.contacts, advanced_xi_, trial_.position,
                             trial_.contacts, events);
   discrete::reset_and_compute_forces(scene, trial_.position, trial_.contacts, trial_.force,
-                                     trial_.torque, events);
+                                     trial_.torque, events, &trial_.totals);
   ++force_evals_;
 }
 
@@ -217,6 +218,9 @@ void FireIntegrator::publish() {
   if (frictional_) std::copy(now_.angle.begin(), now_.angle.end(), p.angles.begin());
   p.contacts = now_.contacts;
   system_->set_velocities(now_.velocity, now_.spin);
+  sums_ = ContactSums{&now_.force, &now_.torque, &now_.totals.fn, now_.totals.energy,
+                      now_.totals.max_coulomb_excess};
+  published_ = true;
 }
 
 AdvanceResult FireIntegrator::advance(double t_limit) {
@@ -229,6 +233,7 @@ AdvanceResult FireIntegrator::advance(double t_limit) {
   // the integrator itself must then be initialized again.
   EventCounts events;
   bool reset = false;
+  published_ = false;  // until this step is published (an error leaves the last one)
   if (steps_ > 0) {  // from rest P = 0, which is not a reset
     if (power() > 0.0) {
       ++n_positive_;

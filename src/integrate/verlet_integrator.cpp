@@ -32,6 +32,7 @@ void VerletIntegrator::initialize(DiskSystem& system, double t0) {
   if (!system.options().drives.empty())
     throw ConfigError("verlet: kinematic drives (DiskSystemOptions::drives) are not supported");
   if (!std::isfinite(t0)) throw ConfigError("verlet: t0 must be finite");
+  published_ = false;
 
   // One integration per initialize(): counters start from zero.
   system_ = &system;
@@ -113,7 +114,7 @@ void VerletIntegrator::find_contacts(EventCounts& events) {
 
 void VerletIntegrator::reset_and_compute_forces(State& s, EventCounts& events) {
   discrete::reset_and_compute_forces(discrete::scene_of(*system_), s.position, s.contacts, s.force,
-                                     s.torque, events);
+                                     s.torque, events, &s.totals);
   ++force_evals_;
 }
 
@@ -202,6 +203,9 @@ void VerletIntegrator::publish() {
   if (frictional_) std::copy(now_.angle.begin(), now_.angle.end(), p.angles.begin());
   p.contacts = now_.contacts;  // copy assignment reuses the capacity
   system_->set_velocities(now_.velocity, now_.spin);
+  sums_ = ContactSums{&now_.force, &now_.torque, &now_.totals.fn, now_.totals.energy,
+                      now_.totals.max_coulomb_excess};
+  published_ = true;
 }
 
 AdvanceResult VerletIntegrator::advance(double t_limit) {
@@ -209,6 +213,7 @@ AdvanceResult VerletIntegrator::advance(double t_limit) {
 
   if (!system_) throw IntegrationError(name() + ": advance() before initialize()");
   if (!(t_limit > t_)) return {AdvanceStatus::limit, t_};
+  published_ = false;  // until this step is published (an error leaves the last one)
   const auto [h, last] = fixed_step(t_, t_limit, options_.dt);
   step(h);
   t_ = last ? t_limit : t_ + h;

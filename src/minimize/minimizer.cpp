@@ -44,36 +44,49 @@ void MinimizerOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
-Residuals ResidualMonitor::operator()(const DiskSystem& system) {
+Residuals ResidualMonitor::operator()(const DiskSystem& system, const ContactSums* known) {
   const Packing& p = system.packing();
   const ModelParams& model = system.model();
   const ContactLaw law = model.contact_law(p.mu);
   const std::size_t n = p.size();
   const std::size_t nc = p.contacts.size();
-  force_.assign(n, Vec2{});
-  torque_.assign(n, 0.0);
-  fn_.resize(nc);
   degree_.assign(n, 0);
   Residuals r;
   double energy = 0.0;
-  for_each_contact(
-      p.box, p.diameters, p.contacts, law, [&](std::int32_t i) { return p.positions[i]; },
-      [&](std::size_t c) { return p.contacts[c].xi; },
-      [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry&,
-          const PairForce& f) {
-        force_[i] += f.force_i;
-        force_[j] -= f.force_i;
-        torque_[i] += f.torque;
-        torque_[j] += f.torque;
-        energy += f.energy_normal + f.energy_tangential;
-        fn_[c] = f.fn;
-        if (f.fn > 0.0) {
-          ++degree_[i];
-          ++degree_[j];
-        }
-        r.max_coulomb_excess =
-            std::max(r.max_coulomb_excess, -coulomb_margin(law, f.fn, p.contacts[c].xi));
-      });
+  if (known) {
+    energy = known->energy;
+    r.max_coulomb_excess = known->max_coulomb_excess;
+    for (std::size_t c = 0; c < nc; ++c)
+      if ((*known->fn)[c] > 0.0) {
+        ++degree_[p.contacts[c].i];
+        ++degree_[p.contacts[c].j];
+      }
+  } else {
+    force_.assign(n, Vec2{});
+    torque_.assign(n, 0.0);
+    fn_.resize(nc);
+    for_each_contact(
+        p.box, p.diameters, p.contacts, law, [&](std::int32_t i) { return p.positions[i]; },
+        [&](std::size_t c) { return p.contacts[c].xi; },
+        [&](std::size_t c, std::int32_t i, std::int32_t j, const PairGeometry&,
+            const PairForce& f) {
+          force_[i] += f.force_i;
+          force_[j] -= f.force_i;
+          torque_[i] += f.torque;
+          torque_[j] += f.torque;
+          energy += f.energy_normal + f.energy_tangential;
+          fn_[c] = f.fn;
+          if (f.fn > 0.0) {
+            ++degree_[i];
+            ++degree_[j];
+          }
+          r.max_coulomb_excess =
+              std::max(r.max_coulomb_excess, -coulomb_margin(law, f.fn, p.contacts[c].xi));
+        });
+  }
+  const std::vector<Vec2>& force = known ? *known->force : force_;
+  const std::vector<double>& torque = known ? *known->torque : torque_;
+  const std::vector<double>& fn = known ? *known->fn : fn_;
   r.energy_per_disk = energy / static_cast<double>(n);
 
   // Recursive rattler removal on the load-bearing network (as find_rattlers).
@@ -82,7 +95,7 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system) {
   neighbour_.resize(static_cast<std::size_t>(offset_[n]));
   fill_.assign(offset_.begin(), offset_.end() - 1);
   for (std::size_t c = 0; c < nc; ++c)
-    if (fn_[c] > 0.0) {
+    if (fn[c] > 0.0) {
       const int i = p.contacts[c].i, j = p.contacts[c].j;
       neighbour_[fill_[i]++] = j;
       neighbour_[fill_[j]++] = i;
@@ -112,8 +125,8 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system) {
   int bearing = 0;
   for (std::size_t c = 0; c < nc; ++c) {
     const Contact& k = p.contacts[c];
-    if (fn_[c] > 0.0 && !rattler_[k.i] && !rattler_[k.j]) {
-      fn_sum += fn_[c];
+    if (fn[c] > 0.0 && !rattler_[k.i] && !rattler_[k.j]) {
+      fn_sum += fn[c];
       ++bearing;
     }
   }
@@ -125,14 +138,14 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system) {
                 0.5 * model.moment_of_inertia(p.diameters[i]) * system.spins()[i] *
                     system.spins()[i];
     } else {
-      const double omega = torque_[i] / model.rotational_drag(p.diameters[i]);
-      kinetic = 0.5 * model.mass * norm2((1.0 / model.drag) * force_[i]) +
+      const double omega = torque[i] / model.rotational_drag(p.diameters[i]);
+      kinetic = 0.5 * model.mass * norm2((1.0 / model.drag) * force[i]) +
                 0.5 * model.moment_of_inertia(p.diameters[i]) * omega * omega;
     }
     r.max_kinetic = std::max(r.max_kinetic, kinetic);
     if (any_nonrattler && rattler_[i]) continue;
-    r.max_force = std::max(r.max_force, norm(force_[i]));
-    r.max_torque = std::max(r.max_torque, std::fabs(torque_[i]));
+    r.max_force = std::max(r.max_force, norm(force[i]));
+    r.max_torque = std::max(r.max_torque, std::fabs(torque[i]));
   }
   if (r.mean_normal_force > 0.0) {
     r.rel_force = r.max_force / r.mean_normal_force;
@@ -173,6 +186,38 @@ bool rule_holds(const Residuals& r, const MinimizerOptions& o, bool inertial) {
   // K_max < 5e-33 and FIRE ran into its step cap at N = 128 with the forces
   // already balanced (docs/ENGINE.md, "The strict rule in the inertial model").
   return balanced && r.max_kinetic < 0.5 * tol * tol;
+}
+
+/// True when the state the integrator published, whose contact sums it
+/// formed (`known`), can stop the minimization by neither rule nor the
+/// energy floor: a test of necessary conditions, in O(N + N_c) and without
+/// the rattler analysis, that never rejects a state ResidualMonitor would
+/// stop on. Only the inertial model has a kinetic condition to test (K_max
+/// from the state's velocities, formed exactly as the monitor forms it);
+/// the strict rule's tolerance is bounded above by taking the largest f_n
+/// for the mean over the load-bearing non-rattler contacts. FIRE's
+/// iterations are mostly far from rest, and the full residuals then cost
+/// as much as the step's own force pass.
+bool cannot_stop(const DiskSystem& system, const ContactSums& known,
+                 const MinimizerOptions& o) {
+  if (!system.inertial()) return false;
+  const Packing& p = system.packing();
+  const ModelParams& model = system.model();
+  const std::size_t n = p.size();
+  if (known.energy / static_cast<double>(n) < o.energy_floor) return false;
+  double max_kinetic = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    max_kinetic = std::max(max_kinetic, 0.5 * model.mass * norm2(system.velocities()[i]) +
+                                            0.5 * model.moment_of_inertia(p.diameters[i]) *
+                                                system.spins()[i] * system.spins()[i]);
+  if (o.rule == StopRule::paper) return !(max_kinetic < o.kinetic_tol);
+  double max_fn = 0.0;
+  for (double f : *known.fn) max_fn = std::max(max_fn, f);
+  // (1 + 1e-9): the mean's rounding cannot lift it above the largest term by more.
+  const double roundoff = std::numeric_limits<double>::epsilon() * p.box.L *
+                          model.contact_law(p.mu).k_normal;
+  const double tol = std::max(o.force_tol * max_fn * (1.0 + 1e-9), o.roundoff_factor * roundoff);
+  return !(max_kinetic < 0.5 * tol * tol * (1.0 + 1e-9));
 }
 
 /// Puts every sliding contact exactly on its cone, xi = s mu f_n / Kt. The
@@ -220,18 +265,24 @@ MinimizeResult minimize(const Packing& packing, const ModelParams& model,
   try {
     integrator->initialize(system, 0.0);
     for (std::int64_t step = 0;; ++step) {
-      const Residuals r = monitor(system);
-      if (r.energy_per_disk < options.energy_floor)
-        return finish(MinimizeStatus::unjammed, "U/N below energy_floor");
-      // A disk system released at rest has K = 0: the inertial model is judged
-      // only once it has moved.
-      if ((step > 0 || !system.inertial()) && rule_holds(r, options, system.inertial()))
-        return finish(MinimizeStatus::converged, std::string(to_string(options.rule)) + " rule");
-      if (step >= options.max_steps) {
-        std::ostringstream why;
-        why << "step cap of " << options.max_steps << " reached at t = " << integrator->time()
-            << " with rel. force residual " << r.rel_force << ", U/N " << r.energy_per_disk;
-        return finish(MinimizeStatus::step_cap, why.str());
+      // The fixed-step backends formed the forces at this state in their step,
+      // and most of their states are ruled out without the full residuals.
+      const ContactSums* sums = integrator->published_sums();
+      if (!(sums && step < options.max_steps && cannot_stop(system, *sums, options))) {
+        const Residuals r = monitor(system, sums);
+        if (r.energy_per_disk < options.energy_floor)
+          return finish(MinimizeStatus::unjammed, "U/N below energy_floor");
+        // A disk system released at rest has K = 0: the inertial model is judged
+        // only once it has moved.
+        if ((step > 0 || !system.inertial()) && rule_holds(r, options, system.inertial()))
+          return finish(MinimizeStatus::converged,
+                        std::string(to_string(options.rule)) + " rule");
+        if (step >= options.max_steps) {
+          std::ostringstream why;
+          why << "step cap of " << options.max_steps << " reached at t = " << integrator->time()
+              << " with rel. force residual " << r.rel_force << ", U/N " << r.energy_per_disk;
+          return finish(MinimizeStatus::step_cap, why.str());
+        }
       }
       if (options.max_wall_seconds > 0) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() -

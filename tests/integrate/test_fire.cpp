@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -195,6 +196,83 @@ TEST_CASE("fire: relaxes random packings to the strict rule, Coulomb on every co
   INFO("force evaluations: fire " << result.stats.rhs_evals << ", verlet "
                                   << verlet.stats.rhs_evals);
   CHECK(10 * result.stats.rhs_evals < verlet.stats.rhs_evals);
+}
+
+namespace {
+
+/// A backend with its contact sums hidden: the minimizer then forms every
+/// residual from the packing itself, as it did before the sums existed.
+class WithoutSums final : public Integrator {
+ public:
+  explicit WithoutSums(std::unique_ptr<Integrator> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return inner_->name(); }
+  void initialize(DiskSystem& s, double t0) override { inner_->initialize(s, t0); }
+  AdvanceResult advance(double t_limit) override { return inner_->advance(t_limit); }
+  double time() const override { return inner_->time(); }
+  SolverStats stats() const override { return inner_->stats(); }
+
+ private:
+  std::unique_ptr<Integrator> inner_;
+};
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+std::unique_ptr<Integrator> fixed_step_backend(const std::string& name) {
+  if (name == "fire") return std::make_unique<FireIntegrator>(FireOptions{});
+  return std::make_unique<VerletIntegrator>(VerletOptions{});
+}
+
+}  // namespace
+
+TEST_CASE("fire and verlet: contact sums are a fresh pass's; skipping residuals changes no bit",
+          "[integrate][fire][verlet]") {
+  const std::string backend = GENERATE("fire", "verlet");
+  const double mu = GENERATE(0.0, 0.1, 3.0);
+  const StopRule rule = GENERATE(StopRule::strict, StopRule::paper);
+  INFO(backend << ", mu = " << mu << ", rule " << to_string(rule));
+  const Packing start = test::random_packing(32, 0.86, 3, mu);
+  const ModelParams model;
+
+  // Step by step: the sums the backend publishes give the residuals a fresh
+  // pass over the published packing gives, to the bit.
+  DiskSystem system(start, model, inertial_options());
+  std::unique_ptr<Integrator> integrator = fixed_step_backend(backend);
+  integrator->initialize(system, 0.0);
+  ResidualMonitor with, without;
+  for (int step = 0; step < 300; ++step) {
+    REQUIRE(integrator->published_sums() != nullptr);
+    const Residuals a = with(system, integrator->published_sums());
+    const Residuals b = without(system);
+    REQUIRE(same_bits(a.energy_per_disk, b.energy_per_disk));
+    REQUIRE(same_bits(a.max_force, b.max_force));
+    REQUIRE(same_bits(a.max_torque, b.max_torque));
+    REQUIRE(same_bits(a.mean_normal_force, b.mean_normal_force));
+    REQUIRE(same_bits(a.max_kinetic, b.max_kinetic));
+    REQUIRE(same_bits(a.max_coulomb_excess, b.max_coulomb_excess));
+    integrator->advance(1e9);
+  }
+
+  // Whole minimizations: the one that skips the residuals of states that
+  // cannot stop ends on the same step with the same packing.
+  MinimizerOptions options;
+  options.rule = rule;
+  const MinimizeResult fast = minimize(start, model, inertial_options(),
+                                       [&] { return fixed_step_backend(backend); }, options);
+  const MinimizeResult full = minimize(
+      start, model, inertial_options(),
+      [&] { return std::make_unique<WithoutSums>(fixed_step_backend(backend)); }, options);
+  INFO(to_string(fast.status) << ": " << fast.reason);
+  REQUIRE(fast.status == full.status);
+  REQUIRE(fast.stats.steps == full.stats.steps);
+  REQUIRE(fast.stats.rhs_evals == full.stats.rhs_evals);
+  REQUIRE(fast.packing.positions.size() == full.packing.positions.size());
+  for (std::size_t i = 0; i < fast.packing.positions.size(); ++i) {
+    REQUIRE(same_bits(fast.packing.positions[i].x, full.packing.positions[i].x));
+    REQUIRE(same_bits(fast.packing.positions[i].y, full.packing.positions[i].y));
+  }
+  REQUIRE(fast.packing.contacts.size() == full.packing.contacts.size());
+  for (std::size_t c = 0; c < fast.packing.contacts.size(); ++c)
+    REQUIRE(same_bits(fast.packing.contacts[c].xi, full.packing.contacts[c].xi));
 }
 
 TEST_CASE("fire: dt_max far above the stability limit is held near it by the P <= 0 resets",

@@ -113,6 +113,8 @@ class FireIntegrator final : public Integrator {
   AdvanceResult advance(double t_limit) override;
   double time() const override { return t_; }
   SolverStats stats() const override;
+  /// Forces, f_n and U at the published state, formed by the step itself.
+  const ContactSums* published_sums() const override { return published_ ? &sums_ : nullptr; }
 
   /// The step the next iteration starts from (before its P test).
   double dt() const { return dt_; }
@@ -130,6 +132,7 @@ class FireIntegrator final : public Integrator {
     std::vector<Vec2> force;
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
+    ContactTotals totals;  // f_n, U, Coulomb excess at this state
   };
 
   double power() const;
@@ -156,6 +159,8 @@ class FireIntegrator final : public Integrator {
 
   State now_;
   State trial_;
+  ContactSums sums_;        // views of now_, set by publish()
+  bool published_ = false;  // now_ is the state the system holds
   std::vector<Vec2> midpoint_;       // midpoint of the drift, for the stretch update
   std::vector<double> advanced_xi_;  // xi of now_.contacts after the stretch update
 

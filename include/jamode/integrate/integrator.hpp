@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "jamode/system/disk_system.hpp"
 
@@ -74,6 +75,26 @@ inline FixedStep fixed_step(double t, double t_limit, double dt) {
   return {last ? remaining : dt, last};
 }
 
+/// The contact sums of the state a backend last published, when its own step
+/// formed them there (the fixed-step backends evaluate the forces at the new
+/// state as part of the step): the same numbers, bit for bit and summed in the
+/// same order, as a fresh pass over the published Packing gives, so the
+/// minimizer's residual check need not make that pass again.
+struct ContactSums {
+  const std::vector<Vec2>* force = nullptr;   ///< net force on each disk
+  const std::vector<double>* torque = nullptr;
+  const std::vector<double>* fn = nullptr;    ///< per contact, in Packing::contacts order
+  double energy = 0.0;                        ///< U_n + U_t, summed in contact order
+  double max_coulomb_excess = 0.0;            ///< max(0, max_c Kt|xi_c| - mu f_n,c)
+};
+
+/// What a fixed-step backend keeps of each state's force pass for ContactSums.
+struct ContactTotals {
+  std::vector<double> fn;
+  double energy = 0.0;
+  double max_coulomb_excess = 0.0;
+};
+
 class Integrator {
  public:
   virtual ~Integrator() = default;
@@ -85,6 +106,8 @@ class Integrator {
   virtual AdvanceResult advance(double t_limit) = 0;
   virtual double time() const = 0;
   virtual SolverStats stats() const = 0;
+  /// The sums at the published state, if the backend has them (else null).
+  virtual const ContactSums* published_sums() const { return nullptr; }
 };
 
 }  // namespace jamode

@@ -75,6 +75,8 @@ class VerletIntegrator final : public Integrator {
   AdvanceResult advance(double t_limit) override;
   double time() const override { return t_; }
   SolverStats stats() const override;
+  /// Forces, f_n and U at the published state, formed by the step itself.
+  const ContactSums* published_sums() const override { return published_ ? &sums_ : nullptr; }
 
  private:
   /// Everything a step changes; `now_` is the accepted state, `trial_` the next.
@@ -86,6 +88,7 @@ class VerletIntegrator final : public Integrator {
     std::vector<Vec2> force;
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
+    ContactTotals totals;           // f_n, U, Coulomb excess at this state
   };
 
   void step(double h);
@@ -114,6 +117,8 @@ class VerletIntegrator final : public Integrator {
 
   State now_;
   State trial_;
+  ContactSums sums_;        // views of now_, set by publish()
+  bool published_ = false;  // now_ is the state the system holds
   std::vector<Vec2> midpoint_;       // x + (h/2) v', for the stretch update
   std::vector<double> advanced_xi_;  // xi of now_.contacts after the midpoint update
 

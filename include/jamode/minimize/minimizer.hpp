@@ -86,10 +86,12 @@ struct MinimizeResult {
 
 /// Residuals of the system's current packing (and velocities, inertial model),
 /// as measure() defines them, computed without allocation once its buffers
-/// are sized: the minimizer calls it after every step.
+/// are sized: the minimizer calls it after every step. With `known` (the
+/// integrator's ContactSums of this very state) the pass over the contacts
+/// is not made again; the result is the same to the bit.
 class ResidualMonitor {
  public:
-  Residuals operator()(const DiskSystem& system);
+  Residuals operator()(const DiskSystem& system, const ContactSums* known = nullptr);
 
  private:
   std::vector<Vec2> force_;
