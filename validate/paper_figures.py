@@ -18,6 +18,9 @@ there), takes every number from `jamode analyze --json`, `jamode compare
                           the same packings against generalized
                           isostaticity: per mu > 0 and protocol, <z>, the
                           sliding fraction, n_m and the margin <z> - 3 - n_m
+  fig2_paired.csv         SJ against the CJ packings of the same seeds (the
+                          paired difference, and the part of the pooled one
+                          that the choice of seeds jammed in shear makes)
   fig3_gamma_J.png        <gamma_J> against <phi_t>: (a) per mu at one N,
                           (b) per N at one mu, with CJ's <phi_J> dashed
   fig4_sigma_hat_xy.png   P(Sigma_hat_xy) per mu: CJ with its Gaussian fit,
@@ -116,7 +119,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from jamode_plot import (InputError, SIGMA_HAT, make_output_dir, plt,  # noqa: E402
                          protocol_style, run_main, save_figure)
-from false_jamming import mu_text, run_ensemble  # noqa: E402
+from false_jamming import BusyFile, mu_text, read_ensemble, run_ensemble  # noqa: E402
 from plot_analysis import gaussian_pdf, weibull_pdf  # noqa: E402
 
 import h5py  # noqa: E402
@@ -791,6 +794,58 @@ def isostatic_rows(sc, an, runs):
     return rows
 
 
+PAIRED_CSV = "fig2_paired.csv"
+
+
+def paired_rows(sc, runs, work_dir, out_dir):
+    """Fig. 2's SJ packings against the CJ packings of the same seeds. At one
+    offset only some seeds jam in shear, and if they are not a fair sample of
+    the CJ ensemble the pooled (SJ - CJ)/CJ mixes that selection with the
+    protocol's own effect. Per SJ file of Fig. 2's N whose CJ file is in
+    WORK_DIR, for z and phi_J over the seeds jammed in both: the SJ mean, the
+    CJ mean over those seeds and over all jammed CJ seeds, the paired
+    difference (mean and se of SJ - CJ seed by seed) and the selection
+    (CJ over those seeds minus CJ over all). A file absent now keeps the row
+    of the earlier report's fig2_paired.csv, marked carried."""
+    n, _ = sc["fig2"]
+    earlier = {}
+    path = os.path.join(out_dir, PAIRED_CSV)
+    if os.path.exists(path):
+        with open(path, newline="") as f:
+            for r in csv.DictReader(f):
+                earlier.setdefault(r["file"], []).append(dict(r, source="carried"))
+    rows = []
+    for r in runs:
+        if r["kind"] != "sj" or r["N"] != n:
+            continue
+        cj_file = cj_name(sc, n, r["mu"])
+        try:
+            sj = read_ensemble(os.path.join(work_dir, r["file"]))
+            cj = read_ensemble(os.path.join(work_dir, cj_file))
+        except (BusyFile, OSError, KeyError):
+            rows += earlier.get(r["file"], [])
+            continue
+        cj_jammed = {c["seed"]: c for c in cj if c["status"] in JAMMED}
+        sj_jammed = {s["seed"]: s for s in sj if s["status"] in JAMMED}
+        seeds = sorted(set(cj_jammed) & set(sj_jammed))
+        for q in ("z", "phi_J"):
+            d = np.array([sj_jammed[s][q] - cj_jammed[s][q] for s in seeds])
+            same = np.array([cj_jammed[s][q] for s in seeds])
+            every = np.array([c[q] for c in cj_jammed.values()])
+            if len(seeds) < 2 or len(every) < 2:
+                continue
+            rows.append(dict(file=r["file"], N=n, mu=r["mu"], offset=r["offset"], quantity=q,
+                             n_pairs=len(seeds), sj_mean=float(np.mean([sj_jammed[s][q]
+                                                                       for s in seeds])),
+                             cj_same_seeds_mean=float(same.mean()),
+                             cj_all_mean=float(every.mean()), cj_all_n=len(every),
+                             paired_diff=float(d.mean()),
+                             paired_diff_se=float(d.std(ddof=1) / math.sqrt(len(d))),
+                             selection=float(same.mean() - every.mean()),
+                             source="this report"))
+    return rows
+
+
 def plot_fig2(rows, out_dir):
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     mus = sorted({r["mu"] for r in rows})
@@ -1424,6 +1479,7 @@ def main():
     an = Analysis(doc)
     f2 = fig2_rows(sc, an, runs)
     write_csv(os.path.join(out_dir, "fig2_isostatic_margin.csv"), isostatic_rows(sc, an, runs))
+    write_csv(os.path.join(out_dir, PAIRED_CSV), paired_rows(sc, runs, work_dir, out_dir))
     plot_fig2(f2, out_dir)
     f3 = plot_fig3(sc, an, runs, out_dir)
     f4 = plot_fig4(sc, an, runs, out_dir)

@@ -232,5 +232,50 @@ class PartialFiles(unittest.TestCase):
         self.assertFalse(os.path.exists(os.path.join(self.out, pf.PARTIAL_DIR)))
 
 
+def ensemble_with(path, rows):
+    """A jamode-shaped file with the attributes read_ensemble reads:
+    rows of (seed, status, z, phi_J)."""
+    import h5py
+    with h5py.File(path, "w") as f:
+        g = f.create_group("packings")
+        for seed, status, z, phi in rows:
+            a = g.create_group(f"{seed:06d}").attrs
+            a.update(dict(seed=seed, status=status, z=z, phi_J=phi, sigma_hat_xy=0.1,
+                          wall_seconds=1.0, protocol="x"))
+
+
+class PairedBySeed(unittest.TestCase):
+    def test_paired_difference_and_selection_then_carried(self):
+        sc = pf.SCALES["fire128"]
+        runs = pf.plan(sc)
+        cj = pf.cj_name(sc, 128, 0.1)
+        sj = pf.sj_name(sc, 128, 0.1, 0.005)
+        with tempfile.TemporaryDirectory() as tmp:
+            work, out = os.path.join(tmp, "w"), os.path.join(tmp, "o")
+            os.makedirs(work)
+            os.makedirs(out)
+            ensemble_with(os.path.join(work, cj), [(1, "jammed_certified", 3.6, 0.81),
+                                                   (2, "jammed_certified", 3.7, 0.82),
+                                                   (3, "jammed_certified", 3.5, 0.80),
+                                                   (4, "jammed_certified", 3.4, 0.79)])
+            ensemble_with(os.path.join(work, sj), [(1, "jammed_certified", 3.5, 0.80),
+                                                   (2, "jammed_certified", 3.7, 0.815),
+                                                   (3, "unjammed", 3.0, 0.79),
+                                                   (4, "jammed_certified", 3.3, 0.785)])
+            rows = [r for r in pf.paired_rows(sc, runs, work, out) if r["file"] == sj]
+            z = {r["quantity"]: r for r in rows}["z"]
+            self.assertEqual(z["n_pairs"], 3)  # seed 3 did not jam in shear
+            self.assertAlmostEqual(z["paired_diff"], (-0.1 + 0.0 - 0.1) / 3)
+            self.assertAlmostEqual(z["cj_same_seeds_mean"], (3.6 + 3.7 + 3.4) / 3)
+            self.assertAlmostEqual(z["selection"], (3.6 + 3.7 + 3.4) / 3 - 3.55)
+            self.assertEqual(z["source"], "this report")
+            pf.write_csv(os.path.join(out, pf.PAIRED_CSV), rows)
+            os.remove(os.path.join(work, sj))  # a fresh machine: the earlier row is kept
+            again = [r for r in pf.paired_rows(sc, runs, work, out) if r["file"] == sj]
+            self.assertEqual([r["source"] for r in again], ["carried", "carried"])
+            self.assertEqual(float({r["quantity"]: r for r in again}["z"]["paired_diff"]),
+                             z["paired_diff"])
+
+
 if __name__ == "__main__":
     unittest.main()
