@@ -44,6 +44,34 @@ void MinimizerOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
+namespace {
+
+/// K_i of disk i in the inertial model, from the state's own velocities.
+double inertial_kinetic(const DiskSystem& system, std::size_t i) {
+  const ModelParams& model = system.model();
+  const double spin = system.spins()[i];
+  return 0.5 * model.mass * norm2(system.velocities()[i]) +
+         0.5 * model.moment_of_inertia(system.packing().diameters[i]) * spin * spin;
+}
+
+/// A contact force computed from positions of size up to L carries a
+/// rounding error of about eps L K / sigma (the separation is a difference
+/// of two wrapped coordinates).
+double roundoff_force(const Packing& p, const ContactLaw& law) {
+  return std::numeric_limits<double>::epsilon() * p.box.L * law.k_normal;
+}
+
+/// The strict rule's force tolerance for a mean contact force `mean_fn`.
+/// The tolerance never goes below what double precision can resolve: a
+/// jammed packing near U_tol = 1e-16 has <f_n> ~ 1e-8, and its residual
+/// cannot fall below roundoff_factor * eps L K however well it is relaxed
+/// (measured: BDF at N = 16 stalls at 1.2e-15 = 1.2 eps L K; docs/ENGINE.md).
+double strict_tolerance(const MinimizerOptions& o, double mean_fn, double roundoff) {
+  return std::max(o.force_tol * mean_fn, o.roundoff_factor * roundoff);
+}
+
+}  // namespace
+
 Residuals ResidualMonitor::operator()(const DiskSystem& system, const ContactSums* known) {
   const Packing& p = system.packing();
   const ModelParams& model = system.model();
@@ -134,9 +162,7 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system, const ContactSum
   for (std::size_t i = 0; i < n; ++i) {
     double kinetic;
     if (system.inertial()) {
-      kinetic = 0.5 * model.mass * norm2(system.velocities()[i]) +
-                0.5 * model.moment_of_inertia(p.diameters[i]) * system.spins()[i] *
-                    system.spins()[i];
+      kinetic = inertial_kinetic(system, i);
     } else {
       const double omega = torque[i] / model.rotational_drag(p.diameters[i]);
       kinetic = 0.5 * model.mass * norm2((1.0 / model.drag) * force[i]) +
@@ -151,10 +177,7 @@ Residuals ResidualMonitor::operator()(const DiskSystem& system, const ContactSum
     r.rel_force = r.max_force / r.mean_normal_force;
     r.rel_torque = r.max_torque / r.mean_normal_force;
   }
-  // A contact force computed from positions of size up to L carries a
-  // rounding error of about eps L K / sigma (the separation is a difference
-  // of two wrapped coordinates).
-  r.roundoff_force = std::numeric_limits<double>::epsilon() * p.box.L * law.k_normal;
+  r.roundoff_force = roundoff_force(p, law);
   return r;
 }
 
@@ -172,12 +195,8 @@ bool rule_holds(const Residuals& r, const MinimizerOptions& o, bool inertial) {
   if (!(r.mean_normal_force > 0.0)) return false;
   // Strict: balanced to force_tol relative to the mean contact force; in the
   // inertial model the disks must also have come to rest on that scale.
-  // The tolerance never goes below what double precision can resolve: a
-  // jammed packing near U_tol = 1e-16 has <f_n> ~ 1e-8, and its residual
-  // cannot fall below roundoff_factor * eps L K however well it is relaxed
-  // (measured: BDF at N = 16 stalls at 1.2e-15 = 1.2 eps L K; docs/ENGINE.md).
-  const double tol = std::max(o.force_tol * r.mean_normal_force,
-                              o.roundoff_factor * r.roundoff_force);
+  // The tolerance is floored (strict_tolerance).
+  const double tol = strict_tolerance(o, r.mean_normal_force, r.roundoff_force);
   const bool balanced = r.max_force < tol && r.max_torque < tol;
   if (!inertial) return balanced;
   // The rest scale is the same floored tolerance (a force over b_n = 1): the
@@ -202,21 +221,16 @@ bool cannot_stop(const DiskSystem& system, const ContactSums& known,
                  const MinimizerOptions& o) {
   if (!system.inertial()) return false;
   const Packing& p = system.packing();
-  const ModelParams& model = system.model();
   const std::size_t n = p.size();
   if (known.energy / static_cast<double>(n) < o.energy_floor) return false;
   double max_kinetic = 0.0;
-  for (std::size_t i = 0; i < n; ++i)
-    max_kinetic = std::max(max_kinetic, 0.5 * model.mass * norm2(system.velocities()[i]) +
-                                            0.5 * model.moment_of_inertia(p.diameters[i]) *
-                                                system.spins()[i] * system.spins()[i]);
+  for (std::size_t i = 0; i < n; ++i) max_kinetic = std::max(max_kinetic, inertial_kinetic(system, i));
   if (o.rule == StopRule::paper) return !(max_kinetic < o.kinetic_tol);
   double max_fn = 0.0;
   for (double f : *known.fn) max_fn = std::max(max_fn, f);
   // (1 + 1e-9): the mean's rounding cannot lift it above the largest term by more.
-  const double roundoff = std::numeric_limits<double>::epsilon() * p.box.L *
-                          model.contact_law(p.mu).k_normal;
-  const double tol = std::max(o.force_tol * max_fn * (1.0 + 1e-9), o.roundoff_factor * roundoff);
+  const double tol = strict_tolerance(o, max_fn * (1.0 + 1e-9),
+                                      roundoff_force(p, system.model().contact_law(p.mu)));
   return !(max_kinetic < 0.5 * tol * tol * (1.0 + 1e-9));
 }
 

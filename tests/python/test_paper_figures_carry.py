@@ -102,12 +102,19 @@ class CarryOver(unittest.TestCase):
         self.assertNotEqual(z_of(back, "a.h5"), z_of(back, "a.h5"))  # NaN again
 
 
-class CompleteElsewhere(unittest.TestCase):
+class Fire128(unittest.TestCase):
+    """The fire128 scale's plan, and a CJ and an SJ file of it."""
+    cj_at = (128, 0.1)
+    sj_at = (128, 0.1, 0.005)
+
     def setUp(self):
         self.sc = pf.SCALES["fire128"]
         self.runs = pf.plan(self.sc)
-        self.cj = pf.cj_name(self.sc, 128, 0.1)
-        self.sj = pf.sj_name(self.sc, 128, 0.1, 0.005)
+        self.cj = pf.cj_name(self.sc, *self.cj_at)
+        self.sj = pf.sj_name(self.sc, *self.sj_at)
+
+
+class CompleteElsewhere(Fire128):
 
     def test_complete_absent_files_are_skipped(self):
         earlier = analysis([(1, self.cj, 50, 3.6), (2, self.sj, 49, 3.5)])
@@ -183,12 +190,12 @@ def fake_ensemble(path, n):
             p.attrs["protocol"] = "compress"
 
 
-class PartialFiles(unittest.TestCase):
+class PartialFiles(Fire128):
+    cj_at = (128, 3.0)
+    sj_at = (128, 1.0, 0.005)
+
     def setUp(self):
-        self.sc = pf.SCALES["fire128"]
-        self.runs = pf.plan(self.sc)
-        self.cj = pf.cj_name(self.sc, 128, 3.0)
-        self.sj = pf.sj_name(self.sc, 128, 1.0, 0.005)
+        super().setUp()
         self.tmp = tempfile.TemporaryDirectory()
         self.work = os.path.join(self.tmp.name, "work")
         self.out = os.path.join(self.tmp.name, "out")
