@@ -204,6 +204,8 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["return_window"] = std::to_string(a.backend.hybrid.return_window);
   p["return_events"] = std::to_string(a.backend.hybrid.return_events);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
+  // Only when set, so that files made before the option existed resume.
+  if (a.backend.verlet.compensated) p["verlet_drift"] = "compensated";
   p["euler_dt"] = exact(a.backend.euler.dt);
   p["mass"] = exact(a.model.mass);
   p["stop"] = a.stop;
@@ -778,6 +780,10 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                "locate events with SUNDIALS' root finder instead of jamode's (cross-check)")
       ->group(g);
   app.add_option("--dt", a->dt, "time step of the fixed-step backends (default: verlet 0.05, euler 0.1)")->group(g);
+  app.add_flag("--compensated-drift", a->backend.verlet.compensated,
+               "verlet: Kahan-compensated drift, so that moves below an ulp of a position are "
+               "not lost (needed for the strict rule near jamming; the paper's method is plain)")
+      ->group(g);
   app.add_option("--mass", a->model.mass, "disk mass of the inertial model (verlet, fire)")
       ->capture_default_str()
       ->group(g);

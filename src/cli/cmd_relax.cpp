@@ -72,6 +72,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["newton_matrix"] = a.newton_matrix;
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
+  if (a.backend.verlet.compensated) header.parameters["verlet_drift"] = "compensated";
   // Append mode: each packing is flushed when done, so a killed run keeps
   // every finished packing.
   PackingWriter writer(a.out, header, WriteMode::append);
@@ -144,6 +145,9 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--mass", a->model.mass,
                   "disk mass m of the inertial model (verlet; the overdamped model is m -> 0)")
       ->capture_default_str();
+  cmd->add_flag("--compensated-drift", a->backend.verlet.compensated,
+                "verlet: Kahan-compensated drift, so that moves below an ulp of a position are "
+                "not lost (needed for the strict rule near jamming; the paper's method is plain)");
   cmd->add_option("--stop", a->stop,
                   "stopping rule: strict (relative force and torque balance) or paper "
                   "(K_max < 1e-20)")

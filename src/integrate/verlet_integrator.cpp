@@ -68,6 +68,7 @@ void VerletIntegrator::initialize(DiskSystem& system, double t0) {
   now_.force.assign(n, Vec2{});
   now_.torque.assign(n, 0.0);
   now_.contacts = p.contacts;
+  now_.carry.assign(options_.compensated ? n : 0, Vec2{});
   trial_ = now_;
   midpoint_.assign(n, Vec2{});
   // Room for a dense contact network, so that growth rarely reallocates.
@@ -163,7 +164,15 @@ void VerletIntegrator::step(double h) {
   if (const std::int64_t bad = runaway_disk(trial_); bad >= 0) diverged(bad, "half kick", h);
   for (std::size_t i = 0; i < n; ++i) {
     midpoint_[i] = now_.position[i] + (0.5 * h) * trial_.velocity[i];
-    trial_.position[i] = box.wrap(now_.position[i] + h * trial_.velocity[i]);
+    if (options_.compensated) {
+      // Kahan: the part of the move the sum could not hold is carried over.
+      const Vec2 move = h * trial_.velocity[i] - now_.carry[i];
+      const Vec2 moved = now_.position[i] + move;
+      trial_.carry[i] = (moved - now_.position[i]) - move;
+      trial_.position[i] = box.wrap(moved);
+    } else {
+      trial_.position[i] = box.wrap(now_.position[i] + h * trial_.velocity[i]);
+    }
     trial_.angle[i] = now_.angle[i] + h * trial_.spin[i];
   }
   if (frictional_) advance_stretches(h);

@@ -1,7 +1,8 @@
 // The velocity-Verlet backend: analytic two-disk scenes (damped normal
 // oscillation with its convergence order, Coulomb slip under the discrete
 // reset, contact creation at the known time while the neighbour list follows
-// a moving disk), a frictional packing relaxed to the strict rule, divergence
+// a moving disk), compensated drift keeping moves below an ulp, a frictional
+// packing relaxed to the strict rule, divergence
 // reported as an error with the last finite state kept, and bad options.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -336,6 +337,56 @@ TEST_CASE("verlet: an unstable step is an IntegrationError and leaves a finite s
       CHECK(system.packing().positions[i].y == before[i].y);
     }
   }
+}
+
+TEST_CASE("verlet: a move below an ulp is lost by plain drift and kept by compensated drift",
+          "[integrate]") {
+  // A frictionless pair near x = 5 overlapping by a few ulps of x (the
+  // overlap of a packing near U_tol = 1e-16 is ~1e-8, but its residual forces
+  // are ~1e-14, the same scale). Each disk drifts at v -> f_n / b = K delta /
+  // (b sigma) ~ 4e-15, so h v ~ 2e-16 per dt = 0.05 step: under half an ulp of
+  // x (4.4e-16), so plain drift rounds every move away and the overlap never
+  // relaxes. Kahan-compensated drift carries the lost part until it makes an
+  // ulp, and the pair separates as the damped oscillator says it must
+  // (delta decays as e^{-t/2}, gone by t = 100).
+  Packing start = pair_scene(1.0, 0.0);
+  start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
+  start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
+  start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
+  start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
+  sync_contacts(start);
+  auto overlap = [](const Packing& p) {
+    return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
+  };
+  const double delta0 = overlap(start);
+  REQUIRE(delta0 > 2e-15);
+  REQUIRE(delta0 < 1e-14);
+
+  auto run = [&](bool compensated) {
+    DiskSystem system(start, ModelParams{}, inertial_options());
+    VerletOptions o;
+    o.compensated = compensated;
+    VerletIntegrator verlet(o);
+    verlet.initialize(system, 0.0);
+    while (verlet.advance(100.0).status != AdvanceStatus::limit) {
+    }
+    return system.packing();
+  };
+  const Packing plain = run(false);
+  CHECK(plain.positions[0].x == start.positions[0].x);  // every move rounded away
+  CHECK(plain.positions[1].x == start.positions[1].x);
+  CHECK(overlap(plain) == delta0);
+
+  const Packing kept = run(true);
+  CHECK(kept.positions[0].x > start.positions[0].x);  // the disks moved apart
+  CHECK(kept.positions[1].x < start.positions[1].x);
+  // Relaxed to within the resolution of the positions, an ulp of x per disk
+  // (at m = b_n = 1 the pair is underdamped and may end an ulp or two apart).
+  const double ulp = std::nextafter(5.5, 10.0) - 5.5;
+  INFO("overlap at t = 100: " << overlap(kept) << ", delta0 " << delta0);
+  CHECK(std::fabs(overlap(kept)) <= 2.0 * ulp);
+  CHECK(delta0 >= 4.0 * ulp);
+  CHECK(kept.positions[0].y == start.positions[0].y);  // no force along y
 }
 
 TEST_CASE("verlet: the last step is shortened to land on t_limit", "[integrate]") {

@@ -60,6 +60,15 @@ namespace jamode {
 struct VerletOptions {
   double dt = 0.05;   ///< fixed time step, in units of b_n sigma_s / K
   double skin = 0.3;  ///< neighbour-list skin, in small diameters
+  /// Carry each drift's rounding error into the next (Kahan summation of
+  /// x += h v). Plain drift loses a move h|v| below half an ulp of x: near
+  /// jamming (<f_n> ~ 1e-8) a residual force of 1e-14 moves a disk at
+  /// x ~ 4 by 5e-16 per dt = 0.05 step, under the ulp, so the disks stop
+  /// with forces unbalanced and the strict rule cannot be met at any dt
+  /// (docs/ENGINE.md, "Verlet's drift below an ulp"). Off by default: the
+  /// paper's method is plain drift, and its rule (K_max < 1e-20) stops at
+  /// speeds far above this.
+  bool compensated = false;
   void validate() const;
 };
 
@@ -89,6 +98,7 @@ class VerletIntegrator final : public Integrator {
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
     ContactTotals totals;           // f_n, U, Coulomb excess at this state
+    std::vector<Vec2> carry;        // compensated drift: the rounding error of position
   };
 
   void step(double h);
