@@ -27,14 +27,17 @@
 // verlet-m<MASS>-kahan is the same with compensated drift
 // (VerletOptions::compensated): plain drift loses the sub-ulp moves of the
 // last relaxations near jamming and cannot meet the strict rule there.
+// euler-dt<DT>[-kahan] is the classic overdamped DEM, forward Euler at step
+// DT under the strict rule, with plain or compensated drift.
 //
 // Usage: bench_protocol [--sizes 16,32,64,128] [--seeds K] [--first-seed S] [--mu MU]
 //                       [--verlet-max-n N] [--skip-full] [--methods LIST] [--csv FILE]
 // --skip-full leaves out erk-bdf-full (at N = 128 it is 3x the default's time).
 // --methods: a comma list of erk-bdf-full, erk-bdf-tight, fire, verlet-paper,
-// verlet-m<MASS> and verlet-m<MASS>-kahan (e.g. verlet-m0.001) replacing the default list
-// erk-bdf-full,fire,verlet-paper; erk-bdf, the reference, always runs first.
-// Every verlet method is left out above --verlet-max-n.
+// verlet-m<MASS>[-kahan] (e.g. verlet-m0.001) and euler-dt<DT>[-kahan], replacing
+// the default list erk-bdf-full,fire,verlet-paper; erk-bdf, the reference,
+// always runs first.
+// Every verlet and euler method is left out above --verlet-max-n.
 // Figures, not a test.
 #include <algorithm>
 #include <cmath>
@@ -61,7 +64,10 @@ struct Method {
   ModelParams model;  // m = b_n = 1 unless a verlet-m<MASS> method
 };
 
-bool is_verlet(const Method& m) { return m.backend.name == "verlet"; }
+/// Verlet and Euler are left out above --verlet-max-n.
+bool is_fixed_step(const Method& m) {
+  return m.backend.name == "verlet" || m.backend.name == "euler";
+}
 
 /// The method a --methods name stands for; false if the name is unknown.
 bool method_named(const std::string& name, Method& m) {
@@ -78,20 +84,26 @@ bool method_named(const std::string& name, Method& m) {
     m.backend.name = "verlet";
     m.backend.verlet.dt = 0.05;
     m.rule = StopRule::paper;
-  } else if (name.rfind("verlet-m", 0) == 0) {
+  } else if (name.rfind("verlet-m", 0) == 0 || name.rfind("euler-dt", 0) == 0) {
+    const bool verlet = name[0] == 'v';
     static const std::string kahan = "-kahan";
     std::string text = name.substr(8);
     if (text.size() > kahan.size() &&
         text.compare(text.size() - kahan.size(), kahan.size(), kahan) == 0) {
-      m.backend.verlet.compensated = true;
+      m.backend.set_compensated_drift(true);
       text.resize(text.size() - kahan.size());
     }
     char* end = nullptr;
-    const double mass = std::strtod(text.c_str(), &end);
-    if (end == text.c_str() || *end != '\0' || !(mass > 0 && mass <= 1)) return false;
-    m.backend.name = "verlet";
-    m.backend.verlet.dt = std::min(0.05, 1.25 * mass);
-    m.model.mass = mass;
+    const double value = std::strtod(text.c_str(), &end);  // the mass, or Euler's dt
+    if (end == text.c_str() || *end != '\0' || !(value > 0 && value <= 1)) return false;
+    if (verlet) {
+      m.backend.name = "verlet";
+      m.backend.verlet.dt = std::min(0.05, 1.25 * value);
+      m.model.mass = value;
+    } else {
+      m.backend.name = "euler";
+      m.backend.euler.dt = value;
+    }
   } else {
     return false;
   }
@@ -164,7 +176,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "bench_protocol: --methods: unknown method '%s' (erk-bdf-full, "
                    "erk-bdf-tight, fire, verlet-paper, verlet-m<MASS>[-kahan] with 0 < MASS <= "
-                   "1)\n",
+                   "1, euler-dt<DT>[-kahan] with 0 < DT <= 1)\n",
                    name.c_str());
       return 2;
     }
@@ -186,7 +198,7 @@ int main(int argc, char** argv) {
     for (int s = first_seed; s < first_seed + seeds; ++s) {
       double phi_default = std::nan("");
       for (const Method& m : methods) {
-        if (is_verlet(m) && n > verlet_max_n) continue;
+        if (is_fixed_step(m) && n > verlet_max_n) continue;
         CompressionOptions c;
         c.start.n_disks = n;
         c.start.mu = mu;

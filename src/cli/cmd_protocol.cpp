@@ -65,6 +65,7 @@ struct ProtocolArgs {
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
   double dt = 0.0;  ///< 0: each fixed-step backend's own default
+  bool compensated_drift = false;
   std::string newton_matrix = "condensed";
   ModelParams model;
   MinimizerOptions minimizer;
@@ -162,6 +163,7 @@ void validate(ProtocolArgs& a) {
   a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
   a.backend.set_newton_matrix(a.newton_matrix);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
+  a.backend.set_compensated_drift(a.compensated_drift);
   named("--integrator/--atol/--rtol/--dt/--switch-window/--switch-decay/--stiff-window/--stiff-fraction/--return-window/--return-events", [&] { a.backend.validate(); });
   if (!(a.model.mass > 0 && std::isfinite(a.model.mass)))
     throw ConfigError("--mass must be > 0 (got " + exact(a.model.mass) + ")");
@@ -205,7 +207,7 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["return_events"] = std::to_string(a.backend.hybrid.return_events);
   p["verlet_dt"] = exact(a.backend.verlet.dt);
   // Only when set, so that files made before the option existed resume.
-  if (a.backend.verlet.compensated) p["verlet_drift"] = "compensated";
+  if (a.compensated_drift) p["drift"] = "compensated";
   p["euler_dt"] = exact(a.backend.euler.dt);
   p["mass"] = exact(a.model.mass);
   p["stop"] = a.stop;
@@ -780,9 +782,10 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                "locate events with SUNDIALS' root finder instead of jamode's (cross-check)")
       ->group(g);
   app.add_option("--dt", a->dt, "time step of the fixed-step backends (default: verlet 0.05, euler 0.1)")->group(g);
-  app.add_flag("--compensated-drift", a->backend.verlet.compensated,
-               "verlet: Kahan-compensated drift, so that moves below an ulp of a position are "
-               "not lost (needed for the strict rule near jamming; the paper's method is plain)")
+  app.add_flag("--compensated-drift", a->compensated_drift,
+               "verlet, euler: Kahan-compensated drift, so that moves below an ulp of a position "
+               "are not lost (needed for the strict rule near jamming; the paper's method is "
+               "plain)")
       ->group(g);
   app.add_option("--mass", a->model.mass, "disk mass of the inertial model (verlet, fire)")
       ->capture_default_str()

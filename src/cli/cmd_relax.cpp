@@ -25,6 +25,7 @@ struct RelaxArgs {
   double atol = ArkodeOptions{}.atol;
   double rtol = ArkodeOptions{}.rtol;
   double dt = 0.0;  ///< 0: each fixed-step backend's own default
+  bool compensated_drift = false;
   std::string klu_ordering = "amd";
   std::string newton_matrix = "condensed";
   double mu = 0.0;
@@ -49,6 +50,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   a.backend.set_tolerances(a.atol, a.rtol);
   a.backend.set_sundials_roots(a.backend.arkode.sundials_roots);
   if (a.dt != 0.0) a.backend.set_time_step(a.dt);
+  a.backend.set_compensated_drift(a.compensated_drift);
   a.backend.set_klu_ordering(a.klu_ordering);
   a.backend.set_newton_matrix(a.newton_matrix);
   a.backend.validate();
@@ -72,7 +74,7 @@ void run_relax(RelaxArgs& a, Context& ctx) {
   header.parameters["newton_matrix"] = a.newton_matrix;
   header.parameters["table"] = a.backend.arkode.table;
   header.parameters["force_tol"] = exact(a.minimizer.force_tol);
-  if (a.backend.verlet.compensated) header.parameters["verlet_drift"] = "compensated";
+  if (a.compensated_drift) header.parameters["drift"] = "compensated";
   // Append mode: each packing is flushed when done, so a killed run keeps
   // every finished packing.
   PackingWriter writer(a.out, header, WriteMode::append);
@@ -145,9 +147,10 @@ void add_relax_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--mass", a->model.mass,
                   "disk mass m of the inertial model (verlet; the overdamped model is m -> 0)")
       ->capture_default_str();
-  cmd->add_flag("--compensated-drift", a->backend.verlet.compensated,
-                "verlet: Kahan-compensated drift, so that moves below an ulp of a position are "
-                "not lost (needed for the strict rule near jamming; the paper's method is plain)");
+  cmd->add_flag("--compensated-drift", a->compensated_drift,
+                "verlet, euler: Kahan-compensated drift, so that moves below an ulp of a "
+                "position are not lost (needed for the strict rule near jamming; the paper's "
+                "method is plain)");
   cmd->add_option("--stop", a->stop,
                   "stopping rule: strict (relative force and torque balance) or paper "
                   "(K_max < 1e-20)")

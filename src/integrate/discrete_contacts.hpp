@@ -42,6 +42,19 @@ inline Scene scene_of(const DiskSystem& system) {
   return {&system.packing(), system.law(), system.frictional()};
 }
 
+/// x + move with Kahan's compensation: `carry` holds the part of the earlier
+/// moves that x could not represent and is updated to this step's. A fixed
+/// step near jamming moves a disk by ~1e-16 to 1e-15, under half an ulp of a
+/// coordinate of order L, which a plain sum rounds away (docs/ENGINE.md,
+/// "Verlet's drift below an ulp"). Returns the unwrapped position.
+inline Vec2 compensated_add(const Vec2& x, const Vec2& move, const Vec2& carry_in,
+                            Vec2& carry_out) {
+  const Vec2 y = move - carry_in;
+  const Vec2 sum = x + y;
+  carry_out = (sum - x) - y;
+  return sum;
+}
+
 /// True once some disk lies more than skin/2 from where it was at the
 /// neighbour-list build: a pair absent from the list was >= max diameter +
 /// skin apart then, so until this holds it cannot overlap.

@@ -54,6 +54,7 @@ void EulerIntegrator::initialize(DiskSystem& system, double t0) {
   now_.force.assign(n, Vec2{});
   now_.torque.assign(n, 0.0);
   now_.contacts = p.contacts;
+  now_.carry.assign(options_.compensated ? n : 0, Vec2{});
   trial_ = now_;
   velocity_.assign(n, Vec2{});
   spin_.assign(n, 0.0);
@@ -105,7 +106,11 @@ void EulerIntegrator::step(double h) {
     }
   }
   for (std::size_t i = 0; i < n; ++i) {
-    trial_.position[i] = box.wrap(now_.position[i] + h * velocity_[i]);
+    if (options_.compensated)
+      trial_.position[i] = box.wrap(discrete::compensated_add(
+          now_.position[i], h * velocity_[i], now_.carry[i], trial_.carry[i]));
+    else
+      trial_.position[i] = box.wrap(now_.position[i] + h * velocity_[i]);
     trial_.angle[i] = now_.angle[i] + h * spin_[i];
   }
   if (frictional_)

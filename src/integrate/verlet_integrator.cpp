@@ -165,11 +165,8 @@ void VerletIntegrator::step(double h) {
   for (std::size_t i = 0; i < n; ++i) {
     midpoint_[i] = now_.position[i] + (0.5 * h) * trial_.velocity[i];
     if (options_.compensated) {
-      // Kahan: the part of the move the sum could not hold is carried over.
-      const Vec2 move = h * trial_.velocity[i] - now_.carry[i];
-      const Vec2 moved = now_.position[i] + move;
-      trial_.carry[i] = (moved - now_.position[i]) - move;
-      trial_.position[i] = box.wrap(moved);
+      trial_.position[i] = box.wrap(discrete::compensated_add(
+          now_.position[i], h * trial_.velocity[i], now_.carry[i], trial_.carry[i]));
     } else {
       trial_.position[i] = box.wrap(now_.position[i] + h * trial_.velocity[i]);
     }

@@ -1,7 +1,7 @@
 // The fixed-step overdamped Euler backend ("euler"): the overlapping pair
 // against the closed-form overdamped solution with its first-order
-// convergence, a frictional packing relaxed to the strict rule within the
-// Coulomb cone, divergence reported as an error with the last finite state
+// convergence, compensated drift keeping moves below an ulp, a frictional
+// packing relaxed to the strict rule within the Coulomb cone, divergence reported as an error with the last finite state
 // kept, and bad options.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -86,6 +86,49 @@ TEST_CASE("euler: relaxes a frictional packing to the strict rule within the Cou
             law.mu * fn * (1.0 + 1e-12));
   }
   CHECK(measure(result.packing, model).energy < measure(start, model).energy);
+}
+
+TEST_CASE("euler: a move below an ulp is lost by plain drift and kept by compensated drift",
+          "[integrate]") {
+  // The pair 4 ulps of x (at x ~ 5) into overlap: f_n = K delta / sigma ~ 3.6e-15
+  // moves each disk by h f_n / b_n ~ 3.6e-16 per dt = 0.1 step, under half an
+  // ulp (4.4e-16), so plain drift never moves them; compensated drift does,
+  // and the overdamped pair separates (delta ~ delta0 e^{-2t}) to within the
+  // positions' resolution.
+  Packing start = pair_scene(1.0);
+  for (int k = 0; k < 2; ++k) {
+    start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
+    start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
+  }
+  sync_contacts(start);
+  auto overlap = [](const Packing& p) {
+    return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
+  };
+  const double ulp = std::nextafter(5.5, 10.0) - 5.5;
+  const double delta0 = overlap(start);
+  REQUIRE(delta0 >= 4.0 * ulp);
+  REQUIRE(0.1 * delta0 < 0.5 * ulp);  // the plain move is rounded away
+
+  auto run = [&](bool compensated) {
+    DiskSystem system(start, ModelParams{}, DiskSystemOptions{});
+    EulerOptions o;
+    o.compensated = compensated;
+    EulerIntegrator euler(o);
+    euler.initialize(system, 0.0);
+    while (euler.advance(50.0).status != AdvanceStatus::limit) {
+    }
+    return system.packing();
+  };
+  const Packing plain = run(false);
+  CHECK(plain.positions[0].x == start.positions[0].x);
+  CHECK(plain.positions[1].x == start.positions[1].x);
+  CHECK(overlap(plain) == delta0);
+
+  const Packing kept = run(true);
+  INFO("overlap at t = 50: " << overlap(kept) << ", delta0 " << delta0);
+  CHECK(kept.positions[0].x > start.positions[0].x);
+  CHECK(kept.positions[1].x < start.positions[1].x);
+  CHECK(std::fabs(overlap(kept)) <= 2.0 * ulp);
 }
 
 TEST_CASE("euler: an unstable step is an IntegrationError and leaves a finite state",

@@ -34,6 +34,8 @@ struct BackendOptions {
   void set_sundials_roots(bool on) { arkode.sundials_roots = cvode.sundials_roots = on; }
   /// Sets the step of every fixed-step backend (verlet, euler).
   void set_time_step(double dt) { verlet.dt = euler.dt = dt; }
+  /// Kahan-compensated drift in every fixed-step backend (verlet, euler).
+  void set_compensated_drift(bool on) { verlet.compensated = euler.compensated = on; }
   /// KLU fill-reducing ordering of the implicit backends: "amd", "colamd", "natural".
   void set_klu_ordering(const std::string& ordering);
   /// Newton systems of the implicit backends: "condensed" onto the disk

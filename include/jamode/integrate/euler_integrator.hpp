@@ -34,6 +34,10 @@ namespace jamode {
 struct EulerOptions {
   double dt = 0.1;    ///< fixed time step, in units of b_n sigma_s / K
   double skin = 0.3;  ///< neighbour-list skin, in small diameters
+  /// Kahan-compensated drift, as VerletOptions::compensated: plain drift
+  /// rounds away moves h |F| / b_n below half an ulp of a position, so near
+  /// jamming the disks stop with forces unbalanced. Off by default.
+  bool compensated = false;
   void validate() const;
 };
 
@@ -56,6 +60,7 @@ class EulerIntegrator final : public Integrator {
     std::vector<Vec2> force;
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
+    std::vector<Vec2> carry;        // compensated drift: the rounding error of position
   };
 
   void step(double h);
