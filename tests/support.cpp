@@ -9,6 +9,18 @@
 
 namespace jamode::test {
 
+void nudge_pair_together(Packing& p, int ulps) {
+  for (int k = 0; k < ulps; ++k) {
+    p.positions[0].x = std::nextafter(p.positions[0].x, -INFINITY);
+    p.positions[1].x = std::nextafter(p.positions[1].x, INFINITY);
+  }
+  sync_contacts(p);
+}
+
+double unit_pair_overlap(const Packing& p) {
+  return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
+}
+
 CliRun jamode_cli(std::vector<std::string> args) {
   args.insert(args.begin(), "jamode");
   std::vector<const char*> argv;

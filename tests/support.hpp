@@ -19,6 +19,15 @@ std::string temp_path(const std::string& name);
 Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu = 0.5,
                        double gamma = 0.0);
 
+/// Moves disk 0 of a pair on the x axis (disk 0 on the right) `ulps`
+/// representable steps toward -x and disk 1 as many toward +x, then syncs
+/// the contacts: a pair pushed into an overlap of a few ulps of x, where a
+/// fixed step's drift falls below what a position can hold.
+void nudge_pair_together(Packing& p, int ulps);
+
+/// sigma - r of disks 0 and 1 of unit diameter (negative: a gap).
+double unit_pair_overlap(const Packing& p);
+
 /// What `jamode ARGS...` returned and printed, run in-process.
 struct CliRun {
   int code;

@@ -55,6 +55,15 @@ inline Vec2 compensated_add(const Vec2& x, const Vec2& move, const Vec2& carry_i
   return sum;
 }
 
+/// Disk i's drift x + move, wrapped into the box: compensated when the
+/// backend keeps carries (`carry` sized to the disks), plain otherwise
+/// (`carry` empty), which is the sum the paper's method forms.
+inline Vec2 drift(const Box& box, const Vec2& x, const Vec2& move,
+                  const std::vector<Vec2>& carry, std::vector<Vec2>& carry_next, std::size_t i) {
+  if (carry.empty()) return box.wrap(x + move);
+  return box.wrap(compensated_add(x, move, carry[i], carry_next[i]));
+}
+
 /// True once some disk lies more than skin/2 from where it was at the
 /// neighbour-list build: a pair absent from the list was >= max diameter +
 /// skin apart then, so until this holds it cannot overlap.

@@ -106,11 +106,8 @@ void EulerIntegrator::step(double h) {
     }
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (options_.compensated)
-      trial_.position[i] = box.wrap(discrete::compensated_add(
-          now_.position[i], h * velocity_[i], now_.carry[i], trial_.carry[i]));
-    else
-      trial_.position[i] = box.wrap(now_.position[i] + h * velocity_[i]);
+    trial_.position[i] =
+        discrete::drift(box, now_.position[i], h * velocity_[i], now_.carry, trial_.carry, i);
     trial_.angle[i] = now_.angle[i] + h * spin_[i];
   }
   if (frictional_)

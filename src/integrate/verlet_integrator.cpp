@@ -164,12 +164,8 @@ void VerletIntegrator::step(double h) {
   if (const std::int64_t bad = runaway_disk(trial_); bad >= 0) diverged(bad, "half kick", h);
   for (std::size_t i = 0; i < n; ++i) {
     midpoint_[i] = now_.position[i] + (0.5 * h) * trial_.velocity[i];
-    if (options_.compensated) {
-      trial_.position[i] = box.wrap(discrete::compensated_add(
-          now_.position[i], h * trial_.velocity[i], now_.carry[i], trial_.carry[i]));
-    } else {
-      trial_.position[i] = box.wrap(now_.position[i] + h * trial_.velocity[i]);
-    }
+    trial_.position[i] = discrete::drift(box, now_.position[i], h * trial_.velocity[i],
+                                         now_.carry, trial_.carry, i);
     trial_.angle[i] = now_.angle[i] + h * trial_.spin[i];
   }
   if (frictional_) advance_stretches(h);

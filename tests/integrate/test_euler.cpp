@@ -96,14 +96,8 @@ TEST_CASE("euler: a move below an ulp is lost by plain drift and kept by compens
   // and the overdamped pair separates (delta ~ delta0 e^{-2t}) to within the
   // positions' resolution.
   Packing start = pair_scene(1.0);
-  for (int k = 0; k < 2; ++k) {
-    start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
-    start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
-  }
-  sync_contacts(start);
-  auto overlap = [](const Packing& p) {
-    return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
-  };
+  test::nudge_pair_together(start, 2);
+  const auto overlap = test::unit_pair_overlap;
   const double ulp = std::nextafter(5.5, 10.0) - 5.5;
   const double delta0 = overlap(start);
   REQUIRE(delta0 >= 4.0 * ulp);

@@ -350,14 +350,8 @@ TEST_CASE("verlet: a move below an ulp is lost by plain drift and kept by compen
   // ulp, and the pair separates as the damped oscillator says it must
   // (delta decays as e^{-t/2}, gone by t = 100).
   Packing start = pair_scene(1.0, 0.0);
-  start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
-  start.positions[0].x = std::nextafter(start.positions[0].x, 0.0);
-  start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
-  start.positions[1].x = std::nextafter(start.positions[1].x, 10.0);
-  sync_contacts(start);
-  auto overlap = [](const Packing& p) {
-    return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
-  };
+  test::nudge_pair_together(start, 2);
+  const auto overlap = test::unit_pair_overlap;
   const double delta0 = overlap(start);
   REQUIRE(delta0 > 2e-15);
   REQUIRE(delta0 < 1e-14);

@@ -60,7 +60,7 @@ class EulerIntegrator final : public Integrator {
     std::vector<Vec2> force;
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
-    std::vector<Vec2> carry;        // compensated drift: the rounding error of position
+    std::vector<Vec2> carry;        // rounding error of position (compensated drift; empty: plain)
   };
 
   void step(double h);

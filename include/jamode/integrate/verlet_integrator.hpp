@@ -98,7 +98,7 @@ class VerletIntegrator final : public Integrator {
     std::vector<double> torque;
     std::vector<Contact> contacts;  // sorted by (i, j)
     ContactTotals totals;           // f_n, U, Coulomb excess at this state
-    std::vector<Vec2> carry;        // compensated drift: the rounding error of position
+    std::vector<Vec2> carry;        // rounding error of position (compensated drift; empty: plain)
   };
 
   void step(double h);
