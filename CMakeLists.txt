@@ -73,6 +73,7 @@ add_library(jamode_lib STATIC
   src/protocols/shear.cpp
   src/protocols/rejam.cpp
   src/protocols/ensemble.cpp
+  src/protocols/checkpoint.cpp
   src/analysis/measurements.cpp
   src/analysis/compare.cpp
   src/analysis/statistics.cpp

@@ -55,4 +55,20 @@ Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu, d
   return p;
 }
 
+CompressionOptions small_compression(std::uint64_t seed, double mu) {
+  CompressionOptions c;
+  c.start.n_disks = 16;
+  c.start.mu = mu;
+  c.start.seed = seed;
+  c.start.phi = 0.5;
+  c.dphi = 1e-3;
+  return c;
+}
+
+Relaxer relaxer_for(const std::string& backend) {
+  BackendOptions b;
+  b.name = backend;
+  return Relaxer::for_backend(b, MinimizerOptions{});
+}
+
 }  // namespace jamode::test

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "jamode/packing/generate.hpp"
+#include "jamode/protocols/compression.hpp"
 
 namespace jamode::test {
 
@@ -27,6 +28,13 @@ void nudge_pair_together(Packing& p, int ulps);
 
 /// sigma - r of disks 0 and 1 of unit diameter (negative: a gap).
 double unit_pair_overlap(const Packing& p);
+
+/// A compression scene of seconds: N = 16 from phi0 = 0.5 in steps dphi =
+/// 1e-3 (SPEC's are 0.3 and 1e-4); the bisection still ends in SPEC's window.
+CompressionOptions small_compression(std::uint64_t seed, double mu = 0.1);
+
+/// The registry's relaxer for `backend` under the default minimizer options.
+Relaxer relaxer_for(const std::string& backend);
 
 /// What `jamode ARGS...` returned and printed, run in-process.
 struct CliRun {

@@ -18,12 +18,17 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "commands.hpp"
@@ -75,6 +80,8 @@ struct ProtocolArgs {
   bool overwrite = false;
   int jobs = 1;
   bool quiet = false;
+  double checkpoint_every = 60.0;  ///< seconds between a packing's checkpoints
+  bool no_checkpoints = false;
 };
 
 // ---- interruption: a killed run keeps every finished packing -------------
@@ -184,6 +191,9 @@ void validate(ProtocolArgs& a) {
     named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { shear_options(a).validate(); });
   if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
   if (a.out.empty()) a.out = "jamode-" + a.protocol + ".h5";
+  if (!(a.checkpoint_every >= 0 && std::isfinite(a.checkpoint_every)))
+    throw ConfigError("--checkpoint-every must be a finite number of seconds >= 0 (got " +
+                      exact(a.checkpoint_every) + ")");
 }
 
 /// The parameters that define the run: a file made with other values cannot
@@ -337,6 +347,116 @@ struct Task {
   const PackingRecord* source = nullptr;  // A and B
 };
 
+// ---- checkpoints: a packing in progress survives a kill ------------------
+//
+// A compress or shear packing in progress writes its last accepted state
+// (protocols/checkpoint.hpp) every --checkpoint-every seconds to
+// <out>.checkpoints/<id>.ckpt, atomically (a kill mid-write leaves the last
+// one whole). Rerunning the command goes on from there, to the same bits as
+// a run never stopped. The file goes once the packing's record is written,
+// the folder once the run is complete. A checkpoint carries the run's
+// parameters, the packing's id and seed: one of another run is not used.
+// File bytes (io/record_bytes.hpp's types):
+//   "JMCF" str:id u64:seed u64:n {str:key str:value}^n (parameters) str:checkpoint
+
+std::string checkpoint_dir(const std::string& out) { return out + ".checkpoints"; }
+
+std::string checkpoint_path(const std::string& out, const std::string& id) {
+  return checkpoint_dir(out) + "/" + id + ".ckpt";
+}
+
+class FileCheckpointer : public Checkpointer {
+ public:
+  using Say = std::function<void(const std::string&)>;
+  FileCheckpointer(std::string path, const Task& task,
+                   const std::map<std::string, std::string>& parameters, double every, Say say)
+      : path_(std::move(path)), task_(task), parameters_(parameters), every_(every),
+        say_(std::move(say)) {}
+
+  std::optional<ProtocolCheckpoint> resume() override {
+    std::error_code ec;
+    if (!std::filesystem::exists(path_, ec)) return std::nullopt;
+    std::string why;
+    try {
+      std::ifstream in(path_, std::ios::binary);
+      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (!in.good() && !in.eof()) throw InputError("cannot read it");
+      ByteReader r(bytes);
+      for (char ch : std::string_view("JMCF"))
+        if (r.u8() != static_cast<std::uint8_t>(ch)) throw InputError("not a checkpoint file");
+      const std::string id = r.str();
+      const std::uint64_t seed = r.u64();
+      std::map<std::string, std::string> parameters;
+      for (std::uint64_t n = r.u64(), k = 0; k < n; ++k) {
+        std::string key = r.str();
+        parameters[key] = r.str();
+      }
+      const std::string body = r.str();
+      r.expect_end();
+      if (id != task_.id || seed != task_.seed)
+        why = "it is packing " + id + "'s";
+      else if (parameters != parameters_)
+        why = "it is of a run with other parameters";
+      else {
+        ProtocolCheckpoint c = checkpoint_from_bytes(body);
+        std::ostringstream note;
+        note << "packing " << task_.id << ": resuming from its checkpoint (stage " << c.stage
+             << ", control " << std::setprecision(10) << c.run.control << ", "
+             << c.counts_before.minimizations + c.run.counts.trials << " minimizations and "
+             << std::setprecision(4) << c.wall_seconds << " s done)";
+        say_(note.str());
+        return c;
+      }
+    } catch (const InputError& e) {
+      why = e.what();
+    }
+    say_("packing " + task_.id + ": its checkpoint " + path_ + " is not used (" + why +
+         "); the packing starts afresh");
+    std::filesystem::remove(path_, ec);
+    return std::nullopt;
+  }
+
+  bool due() override {
+    return !failed_ && std::chrono::duration<double>(Clock::now() - last_).count() >= every_;
+  }
+
+  void save(const ProtocolCheckpoint& c) override {
+    ByteWriter w;
+    for (char ch : std::string_view("JMCF")) w.u8(static_cast<std::uint8_t>(ch));
+    w.str(task_.id);
+    w.u64(task_.seed);
+    w.u64(parameters_.size());
+    for (const auto& [key, value] : parameters_) {
+      w.str(key);
+      w.str(value);
+    }
+    w.str(checkpoint_to_bytes(c));
+    const std::string bytes = w.take();
+    try {
+      std::error_code ec;
+      const std::filesystem::path dir = std::filesystem::path(path_).parent_path();
+      std::filesystem::create_directories(dir, ec);
+      if (ec) throw OutputError("cannot make the folder '" + dir.string() + "': " + ec.message());
+      write_file_atomically(path_, [&](std::ostream& out) { out.write(bytes.data(), bytes.size()); });
+    } catch (const OutputError& e) {
+      // The packing goes on without checkpoints; only its progress is at risk.
+      failed_ = true;
+      say_("packing " + task_.id + ": checkpoints stopped (" + e.what() + ")");
+    }
+    last_ = Clock::now();
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::string path_;
+  Task task_;
+  const std::map<std::string, std::string>& parameters_;
+  double every_;
+  Say say_;
+  Clock::time_point last_ = Clock::now();
+  bool failed_ = false;
+};
+
 /// Mean of the finite values (NaN if none).
 struct Mean {
   double sum = 0;
@@ -480,23 +600,56 @@ Finished finished_from_bytes(const std::string& bytes) {
   return f;
 }
 
+/// Clears the checkpoint folder of `out` of what no rerun needs: the
+/// checkpoints of packings already written and the temporaries of writes a
+/// kill interrupted.
+void clean_checkpoint_dir(const std::string& out, const std::set<std::string>& done_ids) {
+  namespace fs = std::filesystem;
+  const fs::path dir = checkpoint_dir(out);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const bool partial = name.find(".partial-") != std::string::npos;
+    const bool done = e.path().extension() == ".ckpt" && done_ids.count(e.path().stem().string());
+    if (partial || done) fs::remove(e.path(), ec);
+  }
+}
+
 void run_protocol(ProtocolArgs& a, Context& ctx) {
   validate(a);
   const Relaxer relaxer = Relaxer::for_backend(a.backend, a.minimizer, a.model);
   const ShearOptions shear = shear_options(a);
 
-  // One packing from its Task alone: the same on every thread and process.
+  const std::map<std::string, std::string> parameters = run_parameters(a);
+  // Checkpoints of packings in progress (compress and shear; not under MPI,
+  // where the ranks need not share a file system).
+  const bool checkpoints = !a.no_checkpoints && !ctx.distributor &&
+                           (a.protocol == "compress" || a.protocol == "shear");
+  std::mutex say_mutex;  // lines from the worker threads
+  auto say = [&](const std::string& line) {
+    if (a.quiet) return;
+    std::lock_guard<std::mutex> lock(say_mutex);
+    ctx.out << line << "\n" << std::flush;
+  };
+
+  // One packing from its Task alone: the same on every thread and process
+  // (and from its checkpoint, when it has one, the same again).
   auto run_one = [&](const Task& t) -> ProtocolResult {
     if (a.protocol == "A") return protocol_a(t.source->packing, relaxer, a.jamming);
     if (a.protocol == "B") return protocol_b(t.source->packing, a.b, relaxer, a.jamming);
+    std::unique_ptr<FileCheckpointer> store;
+    if (checkpoints)
+      store = std::make_unique<FileCheckpointer>(checkpoint_path(a.out, t.id), t, parameters,
+                                                 a.checkpoint_every, say);
     if (a.protocol == "compress") {
       CompressionOptions c = a.compression;
       c.start.seed = t.seed;
-      return compression_jam(c, relaxer, a.jamming);
+      return compression_jam(c, relaxer, a.jamming, store.get());
     }
     ShearOptions s = shear;
     s.compression.start.seed = t.seed;
-    return shear_jam(s, relaxer, a.jamming);
+    return shear_jam(s, relaxer, a.jamming, store.get());
   };
   // A result that run_guarded made from an exception knows no protocol.
   auto finish = [&](const Task& t, const ProtocolResult& r) {
@@ -550,11 +703,12 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
 
   FileHeader header;
   header.command_line = ctx.command_line;
-  header.parameters = run_parameters(a);
+  header.parameters = parameters;
   const bool exists = std::filesystem::exists(a.out);
   if (exists && a.overwrite) {
     check_output_path(a.out, true);
     std::filesystem::remove(a.out);
+    std::filesystem::remove_all(checkpoint_dir(a.out));
   } else if (exists) {
     // Resume: the file must be a jamode file of the same run.
     const FileHeader old = read_header(a.out);
@@ -586,6 +740,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
   if (todo.size() < tasks.size())
     ctx.out << a.out << ": resuming, " << tasks.size() - todo.size() << " of " << tasks.size()
             << " packings already done\n";
+  if (checkpoints) clean_checkpoint_dir(a.out, done_ids);
 
   Progress progress(ctx.err, !a.quiet && isatty(fileno(stderr)), todo.size());
   std::size_t n_done = 0, n_jammed = 0;
@@ -605,6 +760,10 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     g_writing.store(true);
     writer.write(rec, a.model);
     g_writing.store(false);
+    if (checkpoints) {
+      std::error_code ec;
+      std::filesystem::remove(checkpoint_path(a.out, t.id), ec);
+    }
     if (int sig = g_signal.load()) {
       writer.commit();
       _exit(128 + sig);
@@ -650,6 +809,10 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
   }
   progress.finish();
   writer.commit();
+  if (checkpoints) {
+    std::error_code ec;
+    std::filesystem::remove(checkpoint_dir(a.out), ec);  // only if empty
+  }
   if (ctx.distributor && !a.quiet) ctx.out << ctx.distributor->report() << "\n";
   if (!a.quiet) print_summary(a.out, a.model, ctx.out);
 }
@@ -826,6 +989,16 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
       ->capture_default_str()
       ->group(g);
   app.add_flag("--quiet", a->quiet, "print nothing but errors")->group(g);
+  app.add_option("--checkpoint-every", a->checkpoint_every,
+                 "compress, shear: seconds between checkpoints of a packing in progress, kept in "
+                 "<out>.checkpoints/ until its record is written; a rerun goes on from them to "
+                 "the same bits (0: after every accepted step)")
+      ->capture_default_str()
+      ->group(g);
+  app.add_flag("--no-checkpoints", a->no_checkpoints,
+               "keep no checkpoints (a killed packing then starts afresh); none are kept under "
+               "jamode-mpi")
+      ->group(g);
   app.callback([a, protocol, &app, &ctx] {
     if (!app.get_subcommands().empty()) {
       if (protocol->count() > 0)

@@ -29,46 +29,77 @@ void CompressionOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
-BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
-                                                 double dphi, double phi_limit,
-                                                 const Relaxer& relaxer,
-                                                 const JammingOptions& options,
-                                                 SolverStats& stats,
-                                                 const CompressionObserver& observer) {
-  const BisectionOptions b = options.bisection(BisectionGoal::jam, dphi, phi_limit);
+BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double phi_limit,
+                                            const Relaxer& relaxer, const JammingOptions& options,
+                                            SolverStats& stats,
+                                            const CompressionObserver& observer) {
+  const BisectionOptions b = options.bisection(BisectionGoal::jam, from.step, phi_limit);
   // The step goes from the control value, not from the packing's measured phi,
   // so that phi follows the control without accumulating roundoff.
   auto trial = [&](const Packing& accepted, double phi, double step) {
     return relax_trial(
         accepted, [&](Packing& p) { compress_to(p, phi + step); }, relaxer, stats);
   };
-  auto on_accept = [&](const Packing& p, double phi, double step) {
-    if (observer) observer(p, phi, step);
+  auto on_accept = [&](const BisectionResult<Packing>& run) {
+    if (observer) observer(run);
   };
-  return advance_with_bisection(start, packing_fraction(start), start_energy, trial, b,
-                                on_accept);
+  return resume_bisection(std::move(from), trial, b, on_accept);
+}
+
+BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
+                                                 double dphi, double phi_limit,
+                                                 const Relaxer& relaxer,
+                                                 const JammingOptions& options,
+                                                 SolverStats& stats,
+                                                 const CompressionObserver& observer) {
+  BisectionResult<Packing> from;
+  from.state = start;
+  from.control = packing_fraction(start);
+  from.energy_per_disk = start_energy;
+  from.step = dphi;
+  return resume_compression(std::move(from), phi_limit, relaxer, options, stats, observer);
 }
 
 ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,
-                               const JammingOptions& jamming, const CompressionObserver& observer) {
+                               const JammingOptions& jamming, Checkpointer* checkpoints) {
   options.validate();
   jamming.validate();
   const WallClock clock;
   ProtocolResult result;
   result.protocol = "compress";
   result.rule = relaxer.minimizer.rule;
-  Packing start;
-  try {
-    start = generate_packing(options.start);
-  } catch (const RsaCapError& e) {
-    ProtocolResult failed = rsa_cap_failure(result.protocol, e, relaxer);
-    failed.wall_seconds = clock.seconds();
-    return failed;
+  std::optional<ProtocolCheckpoint> resumed =
+      checkpoint_to_resume(checkpoints, result.protocol, {"compress"});
+  const double wall_before = resumed ? resumed->wall_seconds : 0.0;
+  auto offer = [&](const BisectionResult<Packing>& run) {
+    if (!checkpoints || !checkpoints->due()) return;
+    ProtocolCheckpoint c;
+    c.protocol = result.protocol;
+    c.stage = "compress";
+    c.run = run;
+    c.limit = options.phi_max;
+    c.stats = result.stats;
+    c.wall_seconds = wall_before + clock.seconds();
+    checkpoints->save(c);
+  };
+  BisectionResult<Packing> b;
+  if (resumed) {
+    result.stats = resumed->stats;
+    b = resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
+                           result.stats, offer);
+  } else {
+    Packing start;
+    try {
+      start = generate_packing(options.start);
+    } catch (const RsaCapError& e) {
+      ProtocolResult failed = rsa_cap_failure(result.protocol, e, relaxer);
+      failed.wall_seconds = clock.seconds();
+      return failed;
+    }
+    const double start_energy = measure(start, relaxer.model).energy_per_disk;
+    b = compress_with_bisection(start, start_energy, options.dphi, options.phi_max, relaxer,
+                                jamming, result.stats, offer);
   }
-  const double start_energy = measure(start, relaxer.model).energy_per_disk;
-  BisectionResult<Packing> b = compress_with_bisection(start, start_energy, options.dphi,
-                                                       options.phi_max, relaxer, jamming,
-                                                       result.stats, observer);
   result.counts += b.counts;
   result.packing = std::move(b.state);
   result.energy_per_disk = b.energy_per_disk;
@@ -91,7 +122,7 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
       break;
   }
   if (result.status == ProtocolStatus::failed) result.phi_J = ProtocolResult::nan;
-  result.wall_seconds = clock.seconds();
+  result.wall_seconds = wall_before + clock.seconds();
   return result;
 }
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <deque>
+#include <functional>
+#include <optional>
 #include <sstream>
 
 #include "jamode/analysis/measurements.hpp"
@@ -33,19 +35,28 @@ void ShearOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
-ProtocolResult shear_from(const Packing& start, double start_energy, const ShearOptions& options,
-                          const Relaxer& relaxer, const JammingOptions& jamming) {
-  ProtocolResult result;
+namespace {
+
+using RunObserver = std::function<void(const BisectionResult<Packing>&, const SolverStats&)>;
+
+/// The shear stage from `from` (a fresh start, or a resumed run) up to
+/// `gamma_limit`; `result` comes in with the statistics already spent on the
+/// stage, and `observer` sees the run and them after every accepted trial.
+ProtocolResult shear_run(BisectionResult<Packing> from, double gamma_limit,
+                         const ShearOptions& options, const Relaxer& relaxer,
+                         const JammingOptions& jamming, ProtocolResult result,
+                         const RunObserver& observer = {}) {
   result.protocol = "shear";
   result.rule = relaxer.minimizer.rule;
-  const BisectionOptions b =
-      jamming.bisection(BisectionGoal::jam, options.dgamma, start.box.gamma + options.gamma_max);
+  const BisectionOptions b = jamming.bisection(BisectionGoal::jam, from.step, gamma_limit);
   auto trial = [&](const Packing& accepted, double, double step) {
     return relax_trial(
         accepted, [&](Packing& p) { shear_packing(p, step); }, relaxer, result.stats);
   };
-  BisectionResult<Packing> s =
-      advance_with_bisection(start, start.box.gamma, start_energy, trial, b);
+  auto on_accept = [&](const BisectionResult<Packing>& run) {
+    if (observer) observer(run, result.stats);
+  };
+  BisectionResult<Packing> s = resume_bisection(std::move(from), trial, b, on_accept);
   result.counts += s.counts;
   result.packing = std::move(s.state);
   result.energy_per_disk = s.energy_per_disk;
@@ -73,59 +84,117 @@ ProtocolResult shear_from(const Packing& start, double start_energy, const Shear
   return result;
 }
 
-namespace {
-
-/// An accepted state of a compression run, from which it can be resumed.
-struct Checkpoint {
-  Packing packing;
-  double phi;
-  double dphi;
-  double energy_per_disk;
-};
+/// A fresh bisection run from `start`: control `control`, first step `step`.
+BisectionResult<Packing> run_from(Packing start, double control, double energy_per_disk,
+                                  double step) {
+  BisectionResult<Packing> r;
+  r.state = std::move(start);
+  r.control = control;
+  r.energy_per_disk = energy_per_disk;
+  r.step = step;
+  return r;
+}
 
 }  // namespace
 
+ProtocolResult shear_from(const Packing& start, double start_energy, const ShearOptions& options,
+                          const Relaxer& relaxer, const JammingOptions& jamming) {
+  return shear_run(run_from(start, start.box.gamma, start_energy, options.dgamma),
+                   start.box.gamma + options.gamma_max, options, relaxer, jamming, {});
+}
+
 ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
-                         const JammingOptions& jamming) {
+                         const JammingOptions& jamming, Checkpointer* checkpoints) {
   options.validate();
   jamming.validate();
   const WallClock clock;
+  std::optional<ProtocolCheckpoint> resumed =
+      checkpoint_to_resume(checkpoints, "shear", {"to_phi_J", "to_phi_t", "shear"});
+  const std::string resumed_stage = resumed ? resumed->stage : std::string();
+  const double wall_before = resumed ? resumed->wall_seconds : 0.0;
   auto finish = [&](ProtocolResult r) {
-    r.wall_seconds = clock.seconds();
+    r.wall_seconds = wall_before + clock.seconds();
     return r;
   };
-  ProtocolResult pre;  // what the compression stage contributes
+  ProtocolResult pre;  // what the compression stages contribute
   pre.protocol = "shear";
   pre.rule = relaxer.minimizer.rule;
-
-  Packing start;
-  try {
-    start = generate_packing(options.compression.start);
-  } catch (const RsaCapError& e) {
-    ProtocolResult failed = rsa_cap_failure(pre.protocol, e, relaxer);
-    failed.phi_t = options.phi_t;  // NaN with phi_t_offset: the seed's phi_J is unknown
-    return finish(std::move(failed));
-  }
-  Checkpoint from{start, packing_fraction(start), options.compression.dphi,
-                  measure(start, relaxer.model).energy_per_disk};
   double phi_t = options.phi_t;
+  const bool by_offset = !std::isnan(options.phi_t_offset);
 
-  if (!std::isnan(options.phi_t_offset)) {
+  // Offers a checkpoint of the run in progress at `stage`.
+  using Window = std::deque<BisectionResult<Packing>>;
+  auto offer = [&](const char* stage, const BisectionResult<Packing>& run, double limit,
+                   const SolverStats& stats_before, const SolverStats& stats,
+                   const Window* window) {
+    if (!checkpoints || !checkpoints->due()) return;
+    ProtocolCheckpoint c;
+    c.protocol = "shear";
+    c.stage = stage;
+    c.run = run;
+    c.limit = limit;
+    if (window) c.window.assign(window->begin(), window->end());
+    c.counts_before = pre.counts;
+    c.stats_before = stats_before;
+    c.stats = stats;
+    c.phi_t = phi_t;
+    c.phi_J_compression = pre.phi_J_compression;
+    c.wall_seconds = wall_before + clock.seconds();
+    checkpoints->save(c);
+  };
+  if (resumed_stage == "to_phi_J" && !by_offset)
+    throw Error("a checkpoint at stage to_phi_J cannot resume a shear run with an absolute phi_t");
+  if (resumed) {
+    pre.counts = resumed->counts_before;
+    pre.phi_J_compression = resumed->phi_J_compression;
+    if (resumed_stage != "to_phi_J") phi_t = resumed->phi_t;
+  }
+
+  // The start of the compression to phi_t (stage to_phi_t), unless resumed
+  // later than that.
+  BisectionResult<Packing> from;
+  if (resumed_stage.empty() || resumed_stage == "to_phi_J") {
+    if (resumed) {
+      pre.stats = resumed->stats;
+    } else {
+      Packing start;
+      try {
+        start = generate_packing(options.compression.start);
+      } catch (const RsaCapError& e) {
+        ProtocolResult failed = rsa_cap_failure(pre.protocol, e, relaxer);
+        failed.phi_t = options.phi_t;  // NaN with phi_t_offset: the seed's phi_J is unknown
+        return finish(std::move(failed));
+      }
+      const double phi0 = packing_fraction(start);
+      const double e0 = measure(start, relaxer.model).energy_per_disk;
+      from = run_from(std::move(start), phi0, e0, options.compression.dphi);
+    }
+  }
+
+  if (by_offset && (resumed_stage.empty() || resumed_stage == "to_phi_J")) {
     // The seed's own compression phi_J. Only accepted states within
     // phi_t_offset of the current phi can be the last one at or below
     // phi_t = phi_J - offset (phi_J is at least the current phi), so a short
-    // window of checkpoints is kept.
-    std::deque<Checkpoint> window{from};
+    // window of them is kept.
     const double offset = options.phi_t_offset;
-    auto observer = [&](const Packing& p, double phi, double dphi) {
-      window.push_back(Checkpoint{p, phi, dphi, 0.0});
-      while (window.size() >= 2 && window[1].phi <= phi - offset) window.pop_front();
+    Window window;
+    if (resumed)
+      window.assign(resumed->window.begin(), resumed->window.end());
+    else
+      window.push_back(from);
+    auto observer = [&](const BisectionResult<Packing>& run) {
+      window.push_back(run);
+      window.back().reason.clear();
+      while (window.size() >= 2 && window[1].control <= run.control - offset) window.pop_front();
+      offer("to_phi_J", run, options.compression.phi_max, {}, pre.stats, &window);
     };
-    // The energies of the checkpoints are those the bisection saw; the
-    // observer does not get them, so they are recomputed when resuming.
-    BisectionResult<Packing> cj = compress_with_bisection(
-        start, from.energy_per_disk, options.compression.dphi, options.compression.phi_max,
-        relaxer, jamming, pre.stats, observer);
+    // The energies of the window's states are recomputed when resuming from one.
+    BisectionResult<Packing> cj =
+        resumed ? resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
+                                     pre.stats, observer)
+                : compress_with_bisection(from.state, from.energy_per_disk, from.step,
+                                          options.compression.phi_max, relaxer, jamming,
+                                          pre.stats, observer);
     pre.counts += cj.counts;
     if (cj.stop != BisectionStop::jammed) {
       pre.status = ProtocolStatus::failed;
@@ -147,34 +216,63 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
       pre.packing = std::move(cj.state);
       return finish(std::move(pre));
     }
-    while (window.size() >= 2 && window[1].phi <= phi_t) window.pop_front();
+    while (window.size() >= 2 && window[1].control <= phi_t) window.pop_front();
     from = std::move(window.front());
-    from.energy_per_disk = measure(from.packing, relaxer.model).energy_per_disk;
+    from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
   }
   pre.phi_t = phi_t;
 
-  BisectionResult<Packing> c =
-      compress_with_bisection(from.packing, from.energy_per_disk, from.dphi, phi_t, relaxer,
-                              jamming, pre.stats);
-  pre.counts += c.counts;
-  if (c.stop == BisectionStop::jammed) {
-    pre.packing = std::move(c.state);
-    pre.energy_per_disk = c.energy_per_disk;
-    pre.phi_J = packing_fraction(pre.packing);
-    pre.gamma_J = pre.packing.box.gamma;
-    pre.reason = "the seed jammed at phi_J below phi_t";
-    certify_into(pre, relaxer, jamming, ProtocolStatus::jammed_before_phi_t);
-    return finish(std::move(pre));
-  }
-  if (c.stop != BisectionStop::limit) {
-    pre.status = ProtocolStatus::failed;
-    pre.packing = std::move(c.state);
-    pre.energy_per_disk = c.energy_per_disk;
-    pre.reason = "compression to phi_t: " + c.reason;
-    return finish(std::move(pre));
+  BisectionResult<Packing> c;
+  if (resumed_stage != "shear") {
+    auto observer = [&](const BisectionResult<Packing>& run) {
+      offer("to_phi_t", run, phi_t, {}, pre.stats, nullptr);
+    };
+    if (resumed_stage == "to_phi_t") {
+      pre.stats = resumed->stats;
+      c = resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
+                             pre.stats, observer);
+    } else {
+      // A fresh run from the state: its control is the state's own phi.
+      c = compress_with_bisection(from.state, from.energy_per_disk, from.step, phi_t, relaxer,
+                                  jamming, pre.stats, observer);
+    }
+    pre.counts += c.counts;
+    if (c.stop == BisectionStop::jammed) {
+      pre.packing = std::move(c.state);
+      pre.energy_per_disk = c.energy_per_disk;
+      pre.phi_J = packing_fraction(pre.packing);
+      pre.gamma_J = pre.packing.box.gamma;
+      pre.reason = "the seed jammed at phi_J below phi_t";
+      certify_into(pre, relaxer, jamming, ProtocolStatus::jammed_before_phi_t);
+      return finish(std::move(pre));
+    }
+    if (c.stop != BisectionStop::limit) {
+      pre.status = ProtocolStatus::failed;
+      pre.packing = std::move(c.state);
+      pre.energy_per_disk = c.energy_per_disk;
+      pre.reason = "compression to phi_t: " + c.reason;
+      return finish(std::move(pre));
+    }
   }
 
-  ProtocolResult r = shear_from(c.state, c.energy_per_disk, options, relaxer, jamming);
+  ProtocolResult shear_stats;  // the shear stage's statistics so far
+  BisectionResult<Packing> shear_start;
+  double gamma_limit = 0.0;
+  if (resumed_stage == "shear") {
+    pre.stats = resumed->stats_before;
+    shear_stats.stats = resumed->stats;
+    shear_start = std::move(resumed->run);
+    gamma_limit = resumed->limit;
+  } else {
+    const double gamma0 = c.state.box.gamma;
+    gamma_limit = gamma0 + options.gamma_max;
+    shear_start = run_from(std::move(c.state), gamma0, c.energy_per_disk, options.dgamma);
+  }
+  auto observer = [&](const BisectionResult<Packing>& run, const SolverStats& stats) {
+    offer("shear", run, gamma_limit, pre.stats, stats, nullptr);
+  };
+  ProtocolResult r = shear_run(std::move(shear_start), gamma_limit, options, relaxer, jamming,
+                               std::move(shear_stats), observer);
   r.phi_t = pre.phi_t;
   r.phi_J_compression = pre.phi_J_compression;
   r.stats += pre.stats;

@@ -404,6 +404,7 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "compress", "--mu", "-1"}, "--mu"},
       {{"--protocol", "compress", "--count", "0"}, "--count"},
       {{"--protocol", "compress", "--jobs", "0"}, "--jobs"},
+      {{"--protocol", "compress", "--checkpoint-every", "-1"}, "--checkpoint-every"},
       {{"--protocol", "compress", "--dphi", "0"}, "dphi"},
       {{"--protocol", "compress", "--phi0", "1"}, "phi must lie in (0, 1)"},
       {{"--protocol", "compress", "--phi0", "0.71"}, "random sequential addition"},
@@ -474,4 +475,88 @@ TEST_CASE("SIGKILL at 20 random moments loses at most the packings in progress -
   INFO(r.err);
   REQUIRE(r.code == 0);
   check_same_results(out, reference);
+}
+
+TEST_CASE("SIGKILL mid-packing with checkpoints: reruns go on from the last accepted step - same bits as a run never stopped",
+          "[cli][protocol][kill][checkpoint]") {
+  // Two shear packings (phi_t 0.005 below each seed's own phi_J) on two
+  // threads, about 4 s each here, checkpointed after every accepted step.
+  const std::vector<std::string> run = {"--protocol", "shear", "--phi0", "0.5", "--dphi", "1e-3",
+                                        "--dgamma", "1e-3", "--phi-t-offset", "0.005",
+                                        "--count", "2", "--seed", "3", "--jobs", "2"};
+  const std::string reference = test::temp_path("cli_ckpt_reference.h5");
+  REQUIRE(jamode_cli(plus(run, {"--out", reference, "--no-checkpoints", "--quiet"})).code == 0);
+  CHECK_FALSE(exists(reference + ".checkpoints"));
+
+  const std::string out = test::temp_path("cli_ckpt.h5");
+  const std::string log = test::temp_path("cli_ckpt.log");
+  std::string command = std::string(JAMODE_BINARY);
+  for (const auto& a : run) command += " " + a;
+  command += " --checkpoint-every 0 --out " + out + " >> " + log + " 2>&1";
+  Random rng(20261224);
+  int interrupted = 0;
+  for (int kill = 0; kill < 8; ++kill) {
+    const double delay = 0.2 + 0.7 * rng.uniform();
+    const int status =
+        std::system(("timeout -s KILL " + std::to_string(delay) + " " + command).c_str());
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 137) ++interrupted;
+  }
+  const Run r = jamode_cli(plus(run, {"--checkpoint-every", "0", "--out", out}));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  check_same_results(out, reference);
+  // Every checkpoint is gone with its packing, and so is the folder.
+  CHECK_FALSE(exists(out + ".checkpoints"));
+
+  std::ifstream in(log);
+  std::stringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str() + r.out;
+  std::map<std::string, int> resumed;  // by stage
+  for (std::size_t at = text.find("resuming from its checkpoint (stage "); at != std::string::npos;
+       at = text.find("resuming from its checkpoint (stage ", at + 1)) {
+    const std::size_t from = at + std::string("resuming from its checkpoint (stage ").size();
+    ++resumed[text.substr(from, text.find(',', from) - from)];
+  }
+  int n_resumed = 0;
+  std::ostringstream stages;
+  for (const auto& [stage, n] : resumed) {
+    n_resumed += n;
+    stages << " " << stage << " " << n;
+  }
+  WARN(interrupted << " of 8 runs killed mid-run (SIGKILL); packings resumed from a checkpoint:"
+                   << stages.str());
+  CHECK(interrupted >= 3);
+  CHECK(n_resumed >= 1);
+  CHECK_THAT(text, !Catch::Matchers::Contains("is not used"));
+}
+
+TEST_CASE("a checkpoint of another run, or a damaged one, is not used - the packing starts afresh",
+          "[cli][protocol][checkpoint]") {
+  const std::vector<std::string> run = {"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                                        "--seed", "2"};
+  const std::string reference = test::temp_path("cli_ckpt_other_reference.h5");
+  REQUIRE(jamode_cli(plus(run, {"--out", reference, "--quiet"})).code == 0);
+  const std::string out = test::temp_path("cli_ckpt_other.h5");
+  std::filesystem::create_directories(out + ".checkpoints");
+  const std::string ckpt = out + ".checkpoints/000002.ckpt";
+  SECTION("damaged") { std::ofstream(ckpt) << "JMCF and then nothing of use"; }
+  SECTION("of another run") {
+    // Made by a run of other parameters (SPEC's phi0 and dphi, mu = 0.3: a
+    // packing of many seconds), killed early, and moved beside this output.
+    const std::string other = test::temp_path("cli_ckpt_other_mu.h5");
+    const std::string command = std::string(JAMODE_BINARY) +
+                                " --protocol compress --seed 2 --mu 0.3 --checkpoint-every 0 --out " +
+                                other + " > /dev/null 2>&1";
+    std::system(("timeout -s KILL 0.7 " + command).c_str());
+    REQUIRE(exists(other + ".checkpoints/000002.ckpt"));
+    std::filesystem::rename(other + ".checkpoints/000002.ckpt", ckpt);
+  }
+  const Run r = jamode_cli(plus(run, {"--out", out}));
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Contains("packing 000002: its checkpoint") && Contains("is not used") &&
+                        Contains("the packing starts afresh"));
+  check_same_results(out, reference);
+  CHECK_FALSE(exists(ckpt));
 }

@@ -42,7 +42,8 @@ TEST_CASE("bisection stops inside the jamming window and never accepts an oversh
   std::vector<double> steps;
   std::vector<double> accepted;
   auto r = advance_with_bisection(0.3, 0.3, 0.0, trial_of(u, &steps), o,
-                                  [&](const double& x, double, double) {
+                                  [&](const BisectionResult<double>& p) {
+                                    const double x = p.state;
                                     accepted.push_back(x);
                                     CHECK(u(x) < 2 * o.u_tol);
                                   });
@@ -52,7 +53,9 @@ TEST_CASE("bisection stops inside the jamming window and never accepts an oversh
   CHECK(r.energy_per_disk == u(r.state));
   CHECK(r.control == r.state);
   CHECK(r.counts.trials == static_cast<std::int64_t>(steps.size()));
-  CHECK(r.counts.accepted == static_cast<std::int64_t>(accepted.size()));
+  // The observer sees every accepted state but the one the loop stopped at.
+  CHECK(r.counts.accepted == static_cast<std::int64_t>(accepted.size()) + 1);
+  CHECK(accepted.back() < r.state);
   CHECK(r.counts.halvings == r.counts.trials - r.counts.accepted);
   CHECK(r.counts.halvings > 0);
   // The step only ever shrinks, by halving.

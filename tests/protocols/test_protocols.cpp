@@ -14,26 +14,13 @@
 #include "jamode/protocols/rejam.hpp"
 #include "jamode/protocols/shear.hpp"
 #include "jamode/system/disk_system.hpp"
+#include "support.hpp"
 
 using namespace jamode;
+using test::relaxer_for;
+using test::small_compression;
 
 namespace {
-
-CompressionOptions small_compression(std::uint64_t seed, double mu = 0.1) {
-  CompressionOptions c;
-  c.start.n_disks = 16;
-  c.start.mu = mu;
-  c.start.seed = seed;
-  c.start.phi = 0.5;
-  c.dphi = 1e-3;
-  return c;
-}
-
-Relaxer relaxer_for(const std::string& backend) {
-  BackendOptions b;
-  b.name = backend;
-  return Relaxer::for_backend(b, MinimizerOptions{});
-}
 
 /// Mechanical stability as the strict rule defines it, re-measured from the
 /// stored packing alone.

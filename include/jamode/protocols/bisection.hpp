@@ -84,7 +84,9 @@ template <class State>
 struct BisectionResult {
   State state;               ///< the last accepted state (the jammed one when jammed)
   double control = 0.0;      ///< its control value
-  double step = 0.0;         ///< the step size at the end (signed)
+  /// The step size (signed): at the end, or, as on_accept sees it, the step
+  /// the loop applies next.
+  double step = 0.0;
   double energy_per_disk = 0.0;  ///< U/N of `state`
   BisectionStop stop = BisectionStop::failed;
   std::string reason;
@@ -94,25 +96,24 @@ struct BisectionResult {
 /// Does nothing with an accepted state (the default observer).
 struct IgnoreAccepted {
   template <class State>
-  void operator()(const State&, double, double) const {}
+  void operator()(const BisectionResult<State>&) const {}
 };
 
-/// `trial(accepted, control, step)` applies `step` to a copy of `accepted`
-/// (whose control value is `control`), minimizes and returns the result; it
-/// must not modify anything the loop relies on. `start` is the accepted state
-/// at `control`, with U/N `start_energy`. `on_accept(state, control, step)`
-/// sees every accepted state with the step the loop would apply next, so a
-/// caller can checkpoint the run and resume it from there exactly.
+/// Goes on with a bisection run from where `from` stands: its accepted state,
+/// control value, U/N, counts and the (signed, nonzero) step it applies next,
+/// as on_accept (advance_with_bisection, below) saw them. Going on from a run's accepted state gives the same
+/// trials, counts and result as the run that was never stopped, since a trial
+/// depends on the accepted state, the control and the step alone.
+/// `options.initial_step` is not used (from.step is the step).
 template <class State, class TrialFn, class OnAccept = IgnoreAccepted>
-BisectionResult<State> advance_with_bisection(State start, double control, double start_energy,
-                                              TrialFn&& trial, const BisectionOptions& options,
-                                              OnAccept&& on_accept = {}) {
+BisectionResult<State> resume_bisection(BisectionResult<State> from, TrialFn&& trial,
+                                        const BisectionOptions& options,
+                                        OnAccept&& on_accept = {}) {
   options.validate();
-  BisectionResult<State> r;
-  r.state = std::move(start);
-  r.control = control;
-  r.energy_per_disk = start_energy;
-  double step = options.initial_step;
+  if (!(std::isfinite(from.step) && from.step != 0.0))
+    throw ConfigError("bisection: the step to resume with must be finite and nonzero");
+  BisectionResult<State> r = std::move(from);
+  double step = r.step;
   const double direction = step > 0 ? 1.0 : -1.0;
   auto stop = [&](BisectionStop why, std::string reason) {
     r.stop = why;
@@ -145,17 +146,23 @@ BisectionResult<State> advance_with_bisection(State start, double control, doubl
       r.control = at_limit ? options.limit : r.control + applied;
       r.energy_per_disk = e;
       ++r.counts.accepted;
-      on_accept(static_cast<const State&>(r.state), r.control, step);
+    };
+    // An accepted state the loop goes on from.
+    auto go_on = [&] {
+      r.step = step;
+      on_accept(static_cast<const BisectionResult<State>&>(r));
     };
     if (options.goal == BisectionGoal::unjam) {
       accept();
       if (e < options.u_tol) return stop(BisectionStop::unjammed, "U/N below U_tol");
       if (at_limit) return stop(BisectionStop::limit, "limit reached before unjamming");
+      go_on();
       continue;
     }
     if (e <= options.u_tol) {
       accept();
       if (at_limit) return stop(BisectionStop::limit, "limit reached unjammed");
+      go_on();
       continue;
     }
     if (e < 2.0 * options.u_tol) {
@@ -172,6 +179,27 @@ BisectionResult<State> advance_with_bisection(State start, double control, doubl
       return stop(BisectionStop::step_underflow, why.str());
     }
   }
+}
+
+/// `trial(accepted, control, step)` applies `step` to a copy of `accepted`
+/// (whose control value is `control`), minimizes and returns the result; it
+/// must not modify anything the loop relies on. `start` is the accepted state
+/// at `control`, with U/N `start_energy`. `on_accept(progress)` sees the run
+/// after every accepted trial it goes on from (progress.step: the step it
+/// applies next), so that a caller can checkpoint it and resume_bisection()
+/// from there exactly; the accepted state it stops at is the result's.
+template <class State, class TrialFn, class OnAccept = IgnoreAccepted>
+BisectionResult<State> advance_with_bisection(State start, double control, double start_energy,
+                                              TrialFn&& trial, const BisectionOptions& options,
+                                              OnAccept&& on_accept = {}) {
+  options.validate();
+  BisectionResult<State> r;
+  r.state = std::move(start);
+  r.control = control;
+  r.energy_per_disk = start_energy;
+  r.step = options.initial_step;
+  return resume_bisection(std::move(r), std::forward<TrialFn>(trial), options,
+                          std::forward<OnAccept>(on_accept));
 }
 
 }  // namespace jamode

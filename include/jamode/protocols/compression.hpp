@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "jamode/packing/generate.hpp"
+#include "jamode/protocols/checkpoint.hpp"
 #include "jamode/protocols/protocol.hpp"
 
 namespace jamode {
@@ -36,8 +37,9 @@ struct CompressionOptions {
   }
 };
 
-/// Called with every accepted state of a compression, its phi and the next step.
-using CompressionObserver = std::function<void(const Packing&, double phi, double dphi)>;
+/// Called with a compression run after every accepted trial (control: phi;
+/// step: the dphi it applies next).
+using CompressionObserver = std::function<void(const BisectionResult<Packing>&)>;
 
 /// The bisection run of a compression from `start` (accepted: U/N <= U_tol),
 /// stopping at jamming or at `phi_limit` (landed on exactly).
@@ -48,9 +50,17 @@ BisectionResult<Packing> compress_with_bisection(const Packing& start, double st
                                                  SolverStats& stats,
                                                  const CompressionObserver& observer = {});
 
+/// Goes on with a compression run from `from`, as an observer saw it.
+BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double phi_limit,
+                                            const Relaxer& relaxer, const JammingOptions& options,
+                                            SolverStats& stats,
+                                            const CompressionObserver& observer = {});
+
 /// Compression jamming of one seed: RSA at phi0, compress to phi_J, certify.
+/// With `checkpoints`, the run offers a checkpoint (stage "compress") after
+/// accepted trials and goes on from the one resume() holds (checkpoint.hpp).
 ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,
                                const JammingOptions& jamming,
-                               const CompressionObserver& observer = {});
+                               Checkpointer* checkpoints = nullptr);
 
 }  // namespace jamode

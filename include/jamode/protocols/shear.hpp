@@ -41,7 +41,10 @@ ProtocolResult shear_from(const Packing& start, double start_energy, const Shear
                           const Relaxer& relaxer, const JammingOptions& jamming);
 
 /// Shear jamming of one seed: RSA, compress to phi_t, shear to gamma_J, certify.
+/// With `checkpoints`, each stage's run (to_phi_J, to_phi_t, shear) offers a
+/// checkpoint after accepted trials, and the run goes on from the one
+/// resume() holds (checkpoint.hpp).
 ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
-                         const JammingOptions& jamming);
+                         const JammingOptions& jamming, Checkpointer* checkpoints = nullptr);
 
 }  // namespace jamode
