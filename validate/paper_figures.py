@@ -56,9 +56,12 @@ jamode made it.
 
 An analysis cannot be resumed, so a file that holds some but not all of its
 packings when the report is made (a run stopped or killed part way) is also
-kept, xz-compressed, as OUT_DIR/partial/<file>.xz. The next invocation on a
-machine whose WORK_DIR lacks the file unpacks it there first, and the run
-resumes it; the kept copy is dropped once the file is complete. --no-carry
+kept, xz-compressed, as OUT_DIR/partial/<file>.xz, with jamode's checkpoints
+of the packings in progress (<file>.checkpoints/, so a stopped run loses at
+most a minute of each) as OUT_DIR/partial/<file>.checkpoints/<id>.ckpt.xz.
+The next invocation on a machine whose WORK_DIR lacks the file unpacks both
+there first, and the run resumes it, going on with those packings where they
+stood; the kept copy is dropped once the file is complete. --no-carry
 restores nothing.
 
 The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
@@ -111,6 +114,7 @@ import json
 import lzma
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -577,10 +581,45 @@ def count_packings(data):
         return len(f["packings"]) if "packings" in f else 0
 
 
+# jamode keeps a checkpoint of each packing in progress in <file>.checkpoints/
+# <id>.ckpt (docs/FORMAT.md), so a stopped run loses at most a minute of it;
+# they are kept beside the partial file as partial/<file>.checkpoints/
+# <id>.ckpt.xz and restored with it.
+CHECKPOINTS = ".checkpoints"
+
+
+def packing_ids(path):
+    """Ids of the packings in a jamode file (empty if absent)."""
+    if not os.path.exists(path):
+        return set()
+    with h5py.File(path, "r") as f:
+        return set(f["packings"].keys()) if "packings" in f else set()
+
+
+def work_checkpoints(work_dir, name, done):
+    """{id: path} of WORK_DIR's checkpoints of `name` for packings not in `done`."""
+    folder = os.path.join(work_dir, name + CHECKPOINTS)
+    if not os.path.isdir(folder):
+        return {}
+    return {f[:-len(".ckpt")]: os.path.join(folder, f) for f in sorted(os.listdir(folder))
+            if f.endswith(".ckpt") and f[:-len(".ckpt")] not in done}
+
+
+def kept_checkpoints(out_dir, name):
+    """{id: path} of the checkpoints kept with the partial copy of `name`."""
+    folder = partial_path(out_dir, name)[:-len(".xz")] + CHECKPOINTS
+    if not os.path.isdir(folder):
+        return {}
+    return {f[:-len(".ckpt.xz")]: os.path.join(folder, f) for f in sorted(os.listdir(folder))
+            if f.endswith(".ckpt.xz")}
+
+
 def restore_partials(runs, work_dir, out_dir):
     """Unpack OUT_DIR/partial/<file>.xz into WORK_DIR for every CJ and SJ file of
-    the plan that WORK_DIR lacks, so that the run resumes it (jamode checks that
-    the file holds a run of the same parameters). Returns the restored names."""
+    the plan that WORK_DIR lacks, with the checkpoints kept beside it, so that
+    the run resumes it (jamode checks that the file holds a run of the same
+    parameters, and each checkpoint that it is of this run and packing).
+    Returns the restored names."""
     restored = []
     for r in runs:
         src, dst = partial_path(out_dir, r["file"]), os.path.join(work_dir, r["file"])
@@ -592,49 +631,80 @@ def restore_partials(runs, work_dir, out_dir):
         with open(tmp, "wb") as f:
             f.write(data)
         os.replace(tmp, dst)
+        checkpoints = kept_checkpoints(out_dir, r["file"])
+        folder = dst + CHECKPOINTS
+        if checkpoints and not os.path.exists(folder):
+            os.makedirs(folder)
+            for pid, path in checkpoints.items():
+                with lzma.open(path) as f:
+                    blob = f.read()
+                target = os.path.join(folder, pid + ".ckpt")
+                with open(target + ".partial-restore", "wb") as f:
+                    f.write(blob)
+                os.replace(target + ".partial-restore", target)
         restored.append(r["file"])
+        with_ck = f", {len(checkpoints)} in progress from checkpoints" if checkpoints else ""
         print(f"{r['file']}: restored from {os.path.relpath(src, out_dir)} "
-              f"({count_packings(data)} of {r['count']} packings); a run resumes it",
+              f"({count_packings(data)} of {r['count']} packings{with_ck}); a run resumes it",
               file=sys.stderr)
     return restored
 
 
+def write_xz(path, data):
+    make_output_dir(os.path.dirname(path))
+    with lzma.open(path + ".partial-write", "wb", preset=9) as f:
+        f.write(data)
+    os.replace(path + ".partial-write", path)
+
+
 def save_partials(runs, work_dir, out_dir):
     """Keep every CJ and SJ file of WORK_DIR that holds some but not all of its
-    packings as OUT_DIR/partial/<file>.xz (a killed or stopped run's work, which
-    the analysis alone cannot resume), and drop the kept copy of a file that is
-    now complete. A kept copy is never replaced by one with fewer packings.
-    Returns (kept, dropped) names."""
+    packings, or none but checkpoints of packings in progress, as
+    OUT_DIR/partial/<file>.xz with those checkpoints beside it (a killed or
+    stopped run's work, which the analysis alone cannot resume), and drop the
+    kept copy of a file that is now complete. A kept copy is never replaced
+    by one with fewer packings; with as many, its checkpoints are replaced by
+    WORK_DIR's when it has any (they are the later ones). Returns (kept,
+    dropped) names."""
     kept, dropped = [], []
     for r in runs:
         path, keep = os.path.join(work_dir, r["file"]), partial_path(out_dir, r["file"])
+        keep_ck = keep[:-len(".xz")] + CHECKPOINTS
         if r["kind"] not in ("cj", "sj") or not os.path.exists(path):
             continue
         try:
-            n = len(read_records(path))
+            done = packing_ids(path)
         except OSError:  # being written; its kept copy (if any) stays
             continue
+        n = len(done)
         if n >= r["count"]:
             if os.path.exists(keep):
                 os.remove(keep)
+                shutil.rmtree(keep_ck, ignore_errors=True)
                 dropped.append(r["file"])
             continue
-        if n == 0:
+        checkpoints = work_checkpoints(work_dir, r["file"], done)
+        if n == 0 and not checkpoints:
             continue
         with open(path, "rb") as f:
             data = f.read()
+        kept_n = -1
         if os.path.exists(keep):
             with lzma.open(keep) as f:
-                if count_packings(f.read()) >= n:
-                    continue
-        make_output_dir(os.path.dirname(keep))
-        tmp = keep + ".partial-write"
-        with lzma.open(tmp, "wb", preset=9) as f:
-            f.write(data)
-        os.replace(tmp, keep)
+                kept_n = count_packings(f.read())
+        if kept_n > n or (kept_n == n and not checkpoints):
+            continue
+        if kept_n < n:
+            write_xz(keep, data)
+        shutil.rmtree(keep_ck, ignore_errors=True)
+        for pid, ck in checkpoints.items():
+            with open(ck, "rb") as f:
+                write_xz(os.path.join(keep_ck, pid + ".ckpt.xz"), f.read())
         kept.append(r["file"])
+        with_ck = f", with {len(checkpoints)} checkpoints of packings in progress" \
+            if checkpoints else ""
         print(f"{r['file']}: {n} of {r['count']} packings kept as "
-              f"{os.path.relpath(keep, out_dir)}", file=sys.stderr)
+              f"{os.path.relpath(keep, out_dir)}{with_ck}", file=sys.stderr)
     if os.path.isdir(os.path.join(out_dir, PARTIAL_DIR)) and not os.listdir(
             os.path.join(out_dir, PARTIAL_DIR)):
         os.rmdir(os.path.join(out_dir, PARTIAL_DIR))

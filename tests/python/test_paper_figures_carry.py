@@ -238,6 +238,42 @@ class PartialFiles(Fire128):
         self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([], [self.cj]))
         self.assertFalse(os.path.exists(os.path.join(self.out, pf.PARTIAL_DIR)))
 
+    def checkpoint(self, pid, blob):
+        folder = os.path.join(self.work, self.cj + pf.CHECKPOINTS)
+        os.makedirs(folder, exist_ok=True)
+        with open(os.path.join(folder, pid + ".ckpt"), "wb") as f:
+            f.write(blob)
+
+    def test_checkpoints_of_packings_in_progress_travel_with_the_file(self):
+        fake_ensemble(os.path.join(self.work, self.cj), 16)
+        self.checkpoint("000017", b"seventeen")
+        self.checkpoint("000003", b"stale: its packing is in the file")
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([self.cj], []))
+        self.assertEqual(sorted(pf.kept_checkpoints(self.out, self.cj)), ["000017"])
+        fresh = os.path.join(self.tmp.name, "fresh")
+        os.makedirs(fresh)
+        self.assertEqual(pf.restore_partials(self.runs, fresh, self.out), [self.cj])
+        folder = os.path.join(fresh, self.cj + pf.CHECKPOINTS)
+        self.assertEqual(os.listdir(folder), ["000017.ckpt"])
+        with open(os.path.join(folder, "000017.ckpt"), "rb") as f:
+            self.assertEqual(f.read(), b"seventeen")
+        # As many packings and later checkpoints: the checkpoints are replaced.
+        self.checkpoint("000017", b"seventeen, further on")
+        self.checkpoint("000018", b"eighteen")
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([self.cj], []))
+        self.assertEqual(sorted(pf.kept_checkpoints(self.out, self.cj)), ["000017", "000018"])
+        # Complete: the copy goes with its checkpoints.
+        fake_ensemble(os.path.join(self.work, self.cj), 50)
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([], [self.cj]))
+        self.assertFalse(os.path.exists(os.path.join(self.out, pf.PARTIAL_DIR)))
+
+    def test_a_file_of_no_packings_is_kept_when_it_has_checkpoints(self):
+        fake_ensemble(os.path.join(self.work, self.cj), 0)
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([], []))
+        self.checkpoint("000001", b"one")
+        self.assertEqual(pf.save_partials(self.runs, self.work, self.out), ([self.cj], []))
+        self.assertEqual(sorted(pf.kept_checkpoints(self.out, self.cj)), ["000001"])
+
 
 def ensemble_with(path, rows):
     """A jamode-shaped file with the attributes read_ensemble reads:
