@@ -1,10 +1,12 @@
 #include "jamode/protocols/shear.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <functional>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/core/error.hpp"
@@ -95,6 +97,43 @@ BisectionResult<Packing> run_from(Packing start, double control, double energy_p
   return r;
 }
 
+/// At most `most` (>= 2) of the window's states, evenly spaced, the first and
+/// the last always among them: what a checkpoint keeps of a long window (a
+/// compression whose step has been halved many times accepts thousands of
+/// states within phi_t_offset). The states left out are made again from
+/// the one before them when needed (replay_to).
+std::vector<BisectionResult<Packing>> thinned(const std::deque<BisectionResult<Packing>>& window,
+                                              std::size_t most) {
+  most = std::max<std::size_t>(most, 2);
+  if (window.size() <= most) return {window.begin(), window.end()};
+  std::vector<BisectionResult<Packing>> kept;
+  kept.reserve(most);
+  for (std::size_t k = 0; k < most; ++k)
+    kept.push_back(window[k * (window.size() - 1) / (most - 1)]);
+  return kept;
+}
+
+/// The last accepted state at or below phi_t of the compression run that
+/// went on from `from` (an accepted state of it, at or below phi_t): the
+/// run's trials made again from there, which give the same states to the
+/// bit, until one passes phi_t. Their statistics are not counted: the run
+/// made them once already.
+BisectionResult<Packing> replay_to(BisectionResult<Packing> from, double phi_t, double phi_max,
+                                   const Relaxer& relaxer, const JammingOptions& jamming) {
+  struct Passed {};
+  BisectionResult<Packing> last = from;
+  SolverStats ignored;
+  try {
+    resume_compression(std::move(from), phi_max, relaxer, jamming, ignored,
+                       [&](const BisectionResult<Packing>& run) {
+                         if (run.control > phi_t) throw Passed{};
+                         last = run;
+                       });
+  } catch (const Passed&) {
+  }
+  return last;
+}
+
 }  // namespace
 
 ProtocolResult shear_from(const Packing& start, double start_energy, const ShearOptions& options,
@@ -133,7 +172,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     c.stage = stage;
     c.run = run;
     c.limit = limit;
-    if (window) c.window.assign(window->begin(), window->end());
+    if (window) c.window = thinned(*window, checkpoints->max_window());
     c.counts_before = pre.counts;
     c.stats_before = stats_before;
     c.stats = stats;
@@ -217,7 +256,14 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
       return finish(std::move(pre));
     }
     while (window.size() >= 2 && window[1].control <= phi_t) window.pop_front();
-    from = std::move(window.front());
+    // The next accepted state after the front, as far as the window knows; a
+    // gap before it (a window thinned in a checkpoint) may hide the real last
+    // state at or below phi_t, which is then made again.
+    const std::int64_t next = window.size() >= 2 ? window[1].counts.accepted : cj.counts.accepted;
+    from = window.front().counts.accepted + 1 == next
+               ? std::move(window.front())
+               : replay_to(std::move(window.front()), phi_t, options.compression.phi_max,
+                           relaxer, jamming);
     from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
   }
   pre.phi_t = phi_t;

@@ -4,6 +4,7 @@
 // checkpoints go through their bytes on the way, as they do through a file.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <string>
@@ -20,10 +21,13 @@ using namespace jamode;
 
 namespace {
 
-/// Keeps every checkpoint offered (as bytes), and resumes from a given one.
+/// Keeps every checkpoint offered (as bytes), and resumes from a given one;
+/// a checkpoint keeps at most `window` states of a window.
 class Recorder : public Checkpointer {
  public:
-  explicit Recorder(std::string resume_from = {}) : resume_from_(std::move(resume_from)) {}
+  explicit Recorder(std::string resume_from = {}, std::size_t window = 64)
+      : resume_from_(std::move(resume_from)), window_(window) {}
+  std::size_t max_window() const override { return window_; }
   std::optional<ProtocolCheckpoint> resume() override {
     if (resume_from_.empty()) return std::nullopt;
     return checkpoint_from_bytes(resume_from_);
@@ -34,6 +38,7 @@ class Recorder : public Checkpointer {
 
  private:
   std::string resume_from_;
+  std::size_t window_;
 };
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -141,8 +146,9 @@ TEST_CASE("compression resumed from a checkpoint ends as the run never stopped -
 /// phi_J, whose window the run to phi_t starts from): each resumed run ends
 /// with the same bits and offers the whole run's later checkpoints.
 void check_resumed_shear(const ShearOptions& s, const Relaxer& relaxer,
-                         const std::vector<std::string>& stages_offered) {
-  Recorder rec;
+                         const std::vector<std::string>& stages_offered,
+                         std::size_t max_window = 64) {
+  Recorder rec({}, max_window);
   const ProtocolResult whole = shear_jam(s, relaxer, JammingOptions{}, &rec);
   INFO(to_string(whole.status) << ": " << whole.reason);
   REQUIRE(whole.status != ProtocolStatus::failed);
@@ -159,11 +165,18 @@ void check_resumed_shear(const ShearOptions& s, const Relaxer& relaxer,
     }
     for (const std::size_t k : picks) {
       INFO("stage " << stage << ", checkpoint " << k << " of " << rec.saved.size());
-      Recorder again(rec.saved[k]);
+      Recorder again(rec.saved[k], max_window);
       check_same_result(whole, shear_jam(s, relaxer, JammingOptions{}, &again));
       CHECK(again.saved.size() == rec.saved.size() - k - 1);
     }
   }
+}
+
+/// The accepted-state numbers of a checkpoint's window.
+std::vector<std::int64_t> window_of(const std::string& bytes) {
+  std::vector<std::int64_t> accepted;
+  for (const auto& w : checkpoint_from_bytes(bytes).window) accepted.push_back(w.counts.accepted);
+  return accepted;
 }
 
 TEST_CASE("shear resumed from a checkpoint in each stage ends as the run never stopped",
@@ -176,6 +189,39 @@ TEST_CASE("shear resumed from a checkpoint in each stage ends as the run never s
     // The run to phi_t starts at the last accepted state at or below it, a
     // step or a few halvings short: it seldom gets to offer a checkpoint.
     check_resumed_shear(s, test::relaxer_for("erk-bdf"), {"shear", "to_phi_J"});
+  }
+  SECTION("a window thinned in the checkpoints: the state it starts from at phi_t made again") {
+    s.compression = test::small_compression(5, 0.1);
+    s.phi_t_offset = 0.005;
+    const Relaxer relaxer = test::relaxer_for("erk-bdf");
+    // At most 3 of a window's states are kept. The run to phi_t starts from
+    // the last accepted state at or below phi_t: a checkpoint whose window
+    // spans it but left it out needs it made again when resumed.
+    Recorder rec({}, 3);
+    const ProtocolResult whole = shear_jam(s, relaxer, JammingOptions{}, &rec);
+    REQUIRE(whole.status != ProtocolStatus::failed);
+    std::int64_t start_at_phi_t = 0;
+    for (const std::string& bytes : rec.saved) {
+      const ProtocolCheckpoint c = checkpoint_from_bytes(bytes);
+      if (c.stage == "to_phi_J" && c.run.control <= whole.phi_t)
+        start_at_phi_t = c.run.counts.accepted;
+    }
+    std::vector<std::size_t> gaps;  // checkpoints whose window hides that state
+    for (std::size_t k = 0; k < rec.saved.size(); ++k) {
+      if (checkpoint_from_bytes(rec.saved[k]).stage != "to_phi_J") continue;
+      const std::vector<std::int64_t> kept = window_of(rec.saved[k]);
+      CHECK(kept.size() <= 3);
+      if (kept.front() < start_at_phi_t && start_at_phi_t < kept.back() &&
+          std::find(kept.begin(), kept.end(), start_at_phi_t) == kept.end())
+        gaps.push_back(k);
+    }
+    INFO("the run to phi_t starts at accepted state " << start_at_phi_t);
+    REQUIRE(gaps.size() >= 1);
+    for (const std::size_t k : {gaps.front(), gaps.back()}) {
+      INFO("resumed from checkpoint " << k);
+      Recorder again(rec.saved[k], 3);
+      check_same_result(whole, shear_jam(s, relaxer, JammingOptions{}, &again));
+    }
   }
   SECTION("an absolute phi_t: stages to_phi_t and shear (FIRE)") {
     s.compression = test::small_compression(4, 0.1);

@@ -19,6 +19,7 @@
 // meeting anything unexpected throws InputError naming the offset.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
@@ -42,7 +43,8 @@ struct ProtocolCheckpoint {
   /// The run's limit: phi_max, phi_t, or gamma_max above the shear's start.
   double limit = nan;
   /// Stage to_phi_J: the accepted states kept to restart from at phi_t
-  /// (their state, control phi and step; U/N is recomputed when used).
+  /// (their state, control phi, step and counts; U/N is recomputed when
+  /// used), thinned to Checkpointer::max_window() evenly spaced ones.
   std::vector<BisectionResult<Packing>> window;
   ProtocolCounts counts_before;  ///< of the stages already finished
   SolverStats stats_before;      ///< of the stages already finished
@@ -66,6 +68,9 @@ class Checkpointer {
   /// one copies the packing, so it is built only when wanted.)
   virtual bool due() = 0;
   virtual void save(const ProtocolCheckpoint& checkpoint) = 0;
+  /// The most states of a window a checkpoint keeps; the others are made
+  /// again from the one before them if the run needs them.
+  virtual std::size_t max_window() const { return 64; }
 };
 
 /// `checkpoints`' resume(), checked to be a checkpoint of `protocol` at one
