@@ -90,6 +90,7 @@ add_library(jamode_lib STATIC
   src/cli/cmd_draw.cpp
   src/cli/cmd_relax.cpp
   src/cli/cmd_protocol.cpp
+  src/cli/checkpoint_file.cpp
   src/cli/cmd_analyze.cpp
   src/cli/cmd_compare.cpp
   src/cli/table.cpp

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "checkpoint_file.hpp"
 #include "commands.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/io/packing_file.hpp"
@@ -59,7 +60,12 @@ std::vector<Field> measurement_fields(const PackingRecord& r, const Measurements
 void run_info(const InfoArgs& a, std::ostream& out) {
   // Read everything first: a bad file is reported before any output.
   std::vector<std::pair<std::string, std::vector<PackingRecord>>> files;
-  for (const auto& f : a.files) files.emplace_back(f, read_packings(f));
+  // A checkpoint of a packing in progress shows as that packing, status
+  // in_progress, with where its run stands.
+  for (const auto& f : a.files)
+    files.emplace_back(f, is_checkpoint_file(f)
+                              ? std::vector<PackingRecord>{record_of(read_checkpoint_file(f))}
+                              : read_packings(f));
 
   if (a.json) {
     out << "[";
@@ -117,7 +123,10 @@ void run_info(const InfoArgs& a, std::ostream& out) {
 void add_info_command(CLI::App& app, Context& ctx) {
   auto a = std::make_shared<InfoArgs>();
   auto* cmd = app.add_subcommand("info", "Print each packing's measurements.");
-  cmd->add_option("files", a->files, "jamode HDF5 files")->required();
+  cmd->add_option("files", a->files,
+                  "jamode HDF5 files, or checkpoints of packings in progress "
+                  "(<out>.checkpoints/<id>.ckpt)")
+      ->required();
   cmd->add_flag("--json", a->json, "print JSON for scripts");
   cmd->callback([a, &ctx] { run_info(*a, ctx.out); });
 }

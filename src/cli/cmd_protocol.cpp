@@ -31,6 +31,7 @@
 #include <string_view>
 #include <vector>
 
+#include "checkpoint_file.hpp"
 #include "commands.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/core/error.hpp"
@@ -355,9 +356,8 @@ struct Task {
 // one whole). Rerunning the command goes on from there, to the same bits as
 // a run never stopped. The file goes once the packing's record is written,
 // the folder once the run is complete. A checkpoint carries the run's
-// parameters, the packing's id and seed: one of another run is not used.
-// File bytes (io/record_bytes.hpp's types):
-//   "JMCF" str:id u64:seed u64:n {str:key str:value}^n (parameters) str:checkpoint
+// parameters, the packing's id and seed (checkpoint_file.hpp): one of
+// another run is not used.
 
 std::string checkpoint_dir(const std::string& out) { return out + ".checkpoints"; }
 
@@ -378,34 +378,20 @@ class FileCheckpointer : public Checkpointer {
     if (!std::filesystem::exists(path_, ec)) return std::nullopt;
     std::string why;
     try {
-      std::ifstream in(path_, std::ios::binary);
-      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      if (!in.good() && !in.eof()) throw InputError("cannot read it");
-      ByteReader r(bytes);
-      for (char ch : std::string_view("JMCF"))
-        if (r.u8() != static_cast<std::uint8_t>(ch)) throw InputError("not a checkpoint file");
-      const std::string id = r.str();
-      const std::uint64_t seed = r.u64();
-      std::map<std::string, std::string> parameters;
-      for (std::uint64_t n = r.u64(), k = 0; k < n; ++k) {
-        std::string key = r.str();
-        parameters[key] = r.str();
-      }
-      const std::string body = r.str();
-      r.expect_end();
-      if (id != task_.id || seed != task_.seed)
-        why = "it is packing " + id + "'s";
-      else if (parameters != parameters_)
+      CheckpointFile file = read_checkpoint_file(path_);
+      if (file.id != task_.id || file.seed != task_.seed) {
+        why = "it is packing " + file.id + "'s";
+      } else if (file.parameters != parameters_) {
         why = "it is of a run with other parameters";
-      else {
-        ProtocolCheckpoint c = checkpoint_from_bytes(body);
+      } else {
+        const ProtocolCheckpoint& c = file.checkpoint;
         std::ostringstream note;
         note << "packing " << task_.id << ": resuming from its checkpoint (stage " << c.stage
              << ", control " << std::setprecision(10) << c.run.control << ", "
              << c.counts_before.minimizations + c.run.counts.trials << " minimizations and "
              << std::setprecision(4) << c.wall_seconds << " s done)";
         say_(note.str());
-        return c;
+        return std::move(file.checkpoint);
       }
     } catch (const InputError& e) {
       why = e.what();
@@ -421,17 +407,7 @@ class FileCheckpointer : public Checkpointer {
   }
 
   void save(const ProtocolCheckpoint& c) override {
-    ByteWriter w;
-    for (char ch : std::string_view("JMCF")) w.u8(static_cast<std::uint8_t>(ch));
-    w.str(task_.id);
-    w.u64(task_.seed);
-    w.u64(parameters_.size());
-    for (const auto& [key, value] : parameters_) {
-      w.str(key);
-      w.str(value);
-    }
-    w.str(checkpoint_to_bytes(c));
-    const std::string bytes = w.take();
+    const std::string bytes = checkpoint_file_bytes({task_.id, task_.seed, parameters_, c});
     try {
       std::error_code ec;
       const std::filesystem::path dir = std::filesystem::path(path_).parent_path();

@@ -540,7 +540,12 @@ TEST_CASE("a checkpoint of another run, or a damaged one, is not used - the pack
   const std::string out = test::temp_path("cli_ckpt_other.h5");
   std::filesystem::create_directories(out + ".checkpoints");
   const std::string ckpt = out + ".checkpoints/000002.ckpt";
-  SECTION("damaged") { std::ofstream(ckpt) << "JMCF and then nothing of use"; }
+  SECTION("damaged") {
+    std::ofstream(ckpt) << "JMCF and then nothing of use";
+    const Run info = jamode_cli({"info", ckpt});
+    CHECK(info.code == 2);
+    CHECK_THAT(info.err, Contains("checkpoint " + ckpt + ": "));
+  }
   SECTION("of another run") {
     // Made by a run of other parameters (SPEC's phi0 and dphi, mu = 0.3: a
     // packing of many seconds), killed early, and moved beside this output.
@@ -550,6 +555,13 @@ TEST_CASE("a checkpoint of another run, or a damaged one, is not used - the pack
                                 other + " > /dev/null 2>&1";
     std::system(("timeout -s KILL 0.7 " + command).c_str());
     REQUIRE(exists(other + ".checkpoints/000002.ckpt"));
+    // `jamode info` shows where the packing stood.
+    const Run info = jamode_cli({"info", other + ".checkpoints/000002.ckpt"});
+    INFO(info.err);
+    CHECK(info.code == 0);
+    CHECK_THAT(info.out, Contains("packing 000002  (seed 2, protocol compress, status in_progress)") &&
+                             Contains("stage                 compress") &&
+                             Contains("minimizations") && Contains("next_step"));
     std::filesystem::rename(other + ".checkpoints/000002.ckpt", ckpt);
   }
   const Run r = jamode_cli(plus(run, {"--out", out}));
