@@ -19,7 +19,7 @@ constexpr std::string_view k_tag = "JMCF";
 
 std::string checkpoint_file_bytes(const CheckpointFile& file) {
   ByteWriter w;
-  for (char ch : k_tag) w.u8(static_cast<std::uint8_t>(ch));
+  w.tag(k_tag);
   w.str(file.id);
   w.u64(file.seed);
   w.u64(file.parameters.size());
@@ -38,8 +38,7 @@ CheckpointFile read_checkpoint_file(const std::string& path) {
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (in.bad()) throw InputError("cannot be read");
     ByteReader r(bytes);
-    for (char ch : k_tag)
-      if (r.u8() != static_cast<std::uint8_t>(ch)) throw InputError("not a checkpoint file");
+    r.expect_tag(k_tag, "checkpoint file");
     CheckpointFile file;
     file.id = r.str();
     file.seed = r.u64();

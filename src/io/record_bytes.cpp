@@ -39,7 +39,7 @@ void ByteWriter::str(std::string_view s) {
 }
 
 void ByteWriter::record(const PackingRecord& r) {
-  bytes_.append(k_record_tag.data(), k_record_tag.size());
+  tag(k_record_tag);
   str(r.id);
   u64(r.seed);
   str(r.protocol);
@@ -126,9 +126,15 @@ std::string ByteReader::str() {
   return std::string(take(n, "string"));
 }
 
+void ByteReader::expect_tag(std::string_view t, const std::string& what) {
+  const std::size_t at = offset_;
+  if (t.size() > bytes_.size() - offset_ || bytes_.substr(offset_, t.size()) != t)
+    malformed(at, "no " + what + " tag (expected \"" + std::string(t) + "\")");
+  offset_ += t.size();
+}
+
 PackingRecord ByteReader::record() {
-  if (take(k_record_tag.size(), "record tag") != k_record_tag)
-    malformed(offset_ - k_record_tag.size(), "no record tag (expected \"JMR1\")");
+  expect_tag(k_record_tag, "record");
   PackingRecord r;
   r.id = str();
   r.seed = u64();

@@ -72,7 +72,7 @@ SolverStats get_stats(ByteReader& in) {
 
 std::string checkpoint_to_bytes(const ProtocolCheckpoint& c) {
   ByteWriter w;
-  for (char ch : k_tag) w.u8(static_cast<std::uint8_t>(ch));
+  w.tag(k_tag);
   w.str(c.protocol);
   w.str(c.stage);
   put_run(w, c.run);
@@ -92,9 +92,7 @@ std::string checkpoint_to_bytes(const ProtocolCheckpoint& c) {
 
 ProtocolCheckpoint checkpoint_from_bytes(std::string_view bytes) {
   ByteReader in(bytes);
-  for (char ch : k_tag)
-    if (in.u8() != static_cast<std::uint8_t>(ch))
-      throw InputError("checkpoint bytes: no checkpoint tag (expected \"JMC1\") at byte 0");
+  in.expect_tag(k_tag, "checkpoint");
   ProtocolCheckpoint c;
   c.protocol = in.str();
   c.stage = in.str();

@@ -38,6 +38,8 @@ class ByteWriter {
   void u64(std::uint64_t v);
   void f64(double v);  ///< the 64 bits of v, exactly
   void str(std::string_view s);
+  /// The bytes of `t` as they are: a format's tag.
+  void tag(std::string_view t) { bytes_.append(t.data(), t.size()); }
   void record(const PackingRecord& r);
   /// The bytes written so far (the writer is left empty).
   std::string take() { return std::move(bytes_); }
@@ -56,6 +58,9 @@ class ByteReader {
   std::uint64_t u64();
   double f64();
   std::string str();
+  /// Reads a tag; throws InputError ("no <what> tag (expected "<t>")")
+  /// unless the next bytes are `t`.
+  void expect_tag(std::string_view t, const std::string& what);
   PackingRecord record();
   /// Throws InputError unless every byte has been read.
   void expect_end() const;
