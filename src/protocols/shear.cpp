@@ -223,7 +223,6 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
       window.push_back(from);
     auto observer = [&](const BisectionResult<Packing>& run) {
       window.push_back(run);
-      window.back().reason.clear();
       while (window.size() >= 2 && window[1].control <= run.control - offset) window.pop_front();
       offer("to_phi_J", run, options.compression.phi_max, {}, pre.stats, &window);
     };
