@@ -18,7 +18,6 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <iomanip>
 #include <map>
@@ -28,7 +27,6 @@
 #include <set>
 #include <sstream>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "checkpoint_file.hpp"
@@ -368,10 +366,12 @@ std::string checkpoint_path(const std::string& out, const std::string& id) {
 class FileCheckpointer : public Checkpointer {
  public:
   using Say = std::function<void(const std::string&)>;
+  /// `say` prints a line for the user (unless --quiet), `warn` one on stderr.
   FileCheckpointer(std::string path, const Task& task,
-                   const std::map<std::string, std::string>& parameters, double every, Say say)
+                   const std::map<std::string, std::string>& parameters, double every, Say say,
+                   Say warn)
       : path_(std::move(path)), task_(task), parameters_(parameters), every_(every),
-        say_(std::move(say)) {}
+        say_(std::move(say)), warn_(std::move(warn)) {}
 
   std::optional<ProtocolCheckpoint> resume() override {
     std::error_code ec;
@@ -417,7 +417,7 @@ class FileCheckpointer : public Checkpointer {
     } catch (const OutputError& e) {
       // The packing goes on without checkpoints; only its progress is at risk.
       failed_ = true;
-      say_("packing " + task_.id + ": checkpoints stopped (" + e.what() + ")");
+      warn_("packing " + task_.id + ": checkpoints stopped (" + e.what() + ")");
     }
     last_ = Clock::now();
   }
@@ -428,7 +428,7 @@ class FileCheckpointer : public Checkpointer {
   Task task_;
   const std::map<std::string, std::string>& parameters_;
   double every_;
-  Say say_;
+  Say say_, warn_;
   Clock::time_point last_ = Clock::now();
   bool failed_ = false;
 };
@@ -608,6 +608,10 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     std::lock_guard<std::mutex> lock(say_mutex);
     ctx.out << line << "\n" << std::flush;
   };
+  auto warn = [&](const std::string& line) {
+    std::lock_guard<std::mutex> lock(say_mutex);
+    ctx.err << "warning: " << line << "\n" << std::flush;
+  };
 
   // One packing from its Task alone: the same on every thread and process
   // (and from its checkpoint, when it has one, the same again).
@@ -617,7 +621,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     std::unique_ptr<FileCheckpointer> store;
     if (checkpoints)
       store = std::make_unique<FileCheckpointer>(checkpoint_path(a.out, t.id), t, parameters,
-                                                 a.checkpoint_every, say);
+                                                 a.checkpoint_every, say, warn);
     if (a.protocol == "compress") {
       CompressionOptions c = a.compression;
       c.start.seed = t.seed;
@@ -785,7 +789,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
   }
   progress.finish();
   writer.commit();
-  if (checkpoints) {
+  if (checkpoints && std::filesystem::is_directory(checkpoint_dir(a.out))) {
     std::error_code ec;
     std::filesystem::remove(checkpoint_dir(a.out), ec);  // only if empty
   }

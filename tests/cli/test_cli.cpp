@@ -572,3 +572,22 @@ TEST_CASE("a checkpoint of another run, or a damaged one, is not used - the pack
   check_same_results(out, reference);
   CHECK_FALSE(exists(ckpt));
 }
+
+TEST_CASE("a checkpoint that cannot be written stops that packing's checkpoints, not the packing",
+          "[cli][protocol][checkpoint]") {
+  const std::string out = test::temp_path("cli_ckpt_unwritable.h5");
+  const std::string reference = test::temp_path("cli_ckpt_unwritable_reference.h5");
+  const std::vector<std::string> run = {"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                                        "--seed", "2", "--quiet"};
+  REQUIRE(jamode_cli(plus(run, {"--out", reference, "--no-checkpoints"})).code == 0);
+  // A regular file where the checkpoint folder would go.
+  std::filesystem::remove_all(out + ".checkpoints");
+  { std::ofstream(out + ".checkpoints") << "in the way\n"; }
+  const Run r = jamode_cli(plus(run, {"--out", out, "--checkpoint-every", "0"}));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Contains("warning: packing 000002: checkpoints stopped (cannot make the folder"));
+  check_same_results(out, reference);
+  CHECK(std::filesystem::is_regular_file(out + ".checkpoints"));  // left as it was
+  std::filesystem::remove(out + ".checkpoints");
+}
