@@ -701,7 +701,7 @@ def save_partials(runs, work_dir, out_dir):
             with open(ck, "rb") as f:
                 write_xz(os.path.join(keep_ck, pid + ".ckpt.xz"), f.read())
         kept.append(r["file"])
-        with_ck = f", with {len(checkpoints)} checkpoints of packings in progress" \
+        with_ck = f", with {len(checkpoints)} checkpoint{'' if len(checkpoints) == 1 else 's'} of packings in progress" \
             if checkpoints else ""
         print(f"{r['file']}: {n} of {r['count']} packings kept as "
               f"{os.path.relpath(keep, out_dir)}{with_ck}", file=sys.stderr)
