@@ -52,12 +52,8 @@ BisectionResult<Packing> compress_with_bisection(const Packing& start, double st
                                                  const JammingOptions& options,
                                                  SolverStats& stats,
                                                  const CompressionObserver& observer) {
-  BisectionResult<Packing> from;
-  from.state = start;
-  from.control = packing_fraction(start);
-  from.energy_per_disk = start_energy;
-  from.step = dphi;
-  return resume_compression(std::move(from), phi_limit, relaxer, options, stats, observer);
+  return resume_compression(bisection_start(start, packing_fraction(start), start_energy, dphi),
+                            phi_limit, relaxer, options, stats, observer);
 }
 
 ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,

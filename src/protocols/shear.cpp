@@ -86,17 +86,6 @@ ProtocolResult shear_run(BisectionResult<Packing> from, double gamma_limit,
   return result;
 }
 
-/// A fresh bisection run from `start`: control `control`, first step `step`.
-BisectionResult<Packing> run_from(Packing start, double control, double energy_per_disk,
-                                  double step) {
-  BisectionResult<Packing> r;
-  r.state = std::move(start);
-  r.control = control;
-  r.energy_per_disk = energy_per_disk;
-  r.step = step;
-  return r;
-}
-
 /// At most `most` (>= 2) of the window's states, evenly spaced, the first and
 /// the last always among them: what a checkpoint keeps of a long window (a
 /// compression whose step has been halved many times accepts thousands of
@@ -138,7 +127,7 @@ BisectionResult<Packing> replay_to(BisectionResult<Packing> from, double phi_t, 
 
 ProtocolResult shear_from(const Packing& start, double start_energy, const ShearOptions& options,
                           const Relaxer& relaxer, const JammingOptions& jamming) {
-  return shear_run(run_from(start, start.box.gamma, start_energy, options.dgamma),
+  return shear_run(bisection_start(start, start.box.gamma, start_energy, options.dgamma),
                    start.box.gamma + options.gamma_max, options, relaxer, jamming, {});
 }
 
@@ -206,7 +195,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
       }
       const double phi0 = packing_fraction(start);
       const double e0 = measure(start, relaxer.model).energy_per_disk;
-      from = run_from(std::move(start), phi0, e0, options.compression.dphi);
+      from = bisection_start(std::move(start), phi0, e0, options.compression.dphi);
     }
   }
 
@@ -311,7 +300,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
   } else {
     const double gamma0 = c.state.box.gamma;
     gamma_limit = gamma0 + options.gamma_max;
-    shear_start = run_from(std::move(c.state), gamma0, c.energy_per_disk, options.dgamma);
+    shear_start = bisection_start(std::move(c.state), gamma0, c.energy_per_disk, options.dgamma);
   }
   auto observer = [&](const BisectionResult<Packing>& run, const SolverStats& stats) {
     offer("shear", run, gamma_limit, pre.stats, stats, nullptr);

@@ -93,6 +93,19 @@ struct BisectionResult {
   BisectionCounts counts;
 };
 
+/// A fresh bisection run at `state`: control `control`, U/N `energy_per_disk`,
+/// first step `step`, no trials yet.
+template <class State>
+BisectionResult<State> bisection_start(State state, double control, double energy_per_disk,
+                                       double step) {
+  BisectionResult<State> r;
+  r.state = std::move(state);
+  r.control = control;
+  r.energy_per_disk = energy_per_disk;
+  r.step = step;
+  return r;
+}
+
 /// Does nothing with an accepted state (the default observer).
 struct IgnoreAccepted {
   template <class State>
@@ -193,12 +206,9 @@ BisectionResult<State> advance_with_bisection(State start, double control, doubl
                                               TrialFn&& trial, const BisectionOptions& options,
                                               OnAccept&& on_accept = {}) {
   options.validate();
-  BisectionResult<State> r;
-  r.state = std::move(start);
-  r.control = control;
-  r.energy_per_disk = start_energy;
-  r.step = options.initial_step;
-  return resume_bisection(std::move(r), std::forward<TrialFn>(trial), options,
+  return resume_bisection(bisection_start(std::move(start), control, start_energy,
+                                          options.initial_step),
+                          std::forward<TrialFn>(trial), options,
                           std::forward<OnAccept>(on_accept));
 }
 
