@@ -47,6 +47,10 @@ namespace jamode::cli {
 
 namespace {
 
+/// The shear target when neither --phi-t nor --phi-t-offset is given: this far
+/// below each seed's own compression phi_J (one of paper_figures' offsets).
+constexpr double kDefaultPhiTOffset = 0.002;
+
 struct ProtocolArgs {
   std::string protocol;
   int n_disks = 16;
@@ -54,8 +58,12 @@ struct ProtocolArgs {
   std::uint64_t seed = 1;
   int count = 1;
   CompressionOptions compression;
-  double phi_t = 0.80;
+  // Neither given: phi_t_offset = kDefaultPhiTOffset below the seed's own
+  // compression phi_J (resolve_shear_target), a target below jamming for
+  // every seed, so the default scene shear-jams.
+  double phi_t = std::numeric_limits<double>::quiet_NaN();
   double phi_t_offset = std::numeric_limits<double>::quiet_NaN();
+  bool phi_t_given = false;  ///< --phi-t was on the command line
   double dgamma = 1e-4;
   double gamma_max = 1.0;
   ProtocolBOptions b;
@@ -186,8 +194,10 @@ void validate(ProtocolArgs& a) {
   a.compression.start.seed = a.seed;
   named("--N/--mu/--phi0/--dphi/--phi-max", [&] { a.compression.validate(); });
   if (!from_file) check_box_fits(a.compression);
-  if (a.protocol == "shear")
+  if (a.protocol == "shear") {
+    if (!a.phi_t_given && std::isnan(a.phi_t_offset)) a.phi_t_offset = kDefaultPhiTOffset;
     named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { shear_options(a).validate(); });
+  }
   if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
   if (a.out.empty()) a.out = "jamode-" + a.protocol + ".h5";
   if (!(a.checkpoint_every >= 0 && std::isfinite(a.checkpoint_every)))
@@ -859,11 +869,13 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                  "a compression reaching this unjammed is a failure")
       ->capture_default_str()
       ->group(g);
-  auto* phi_t = app.add_option("--phi-t", a->phi_t, "shear: target packing fraction")
-                    ->capture_default_str()
+  auto* phi_t = app.add_option("--phi-t", a->phi_t,
+                               "shear: target packing fraction (absolute, instead of --phi-t-offset)")
+                    ->each([a](const std::string&) { a->phi_t_given = true; })
                     ->group(g);
   app.add_option("--phi-t-offset", a->phi_t_offset,
-                 "shear: phi_t = (the seed's own compression phi_J) - this (instead of --phi-t)")
+                 "shear: phi_t = (the seed's own compression phi_J) - this; the default, "
+                 "at " + exact(kDefaultPhiTOffset) + ", when --phi-t is not given")
       ->excludes(phi_t)
       ->group(g);
   app.add_option("--dgamma", a->dgamma, "shear: initial strain step")->capture_default_str()->group(g);

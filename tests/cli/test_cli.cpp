@@ -386,6 +386,38 @@ TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cl
   CHECK_THAT(other.err, Contains("dphi"));
 }
 
+TEST_CASE("shear's default target is 0.002 below each seed's own phi_J - --phi-t makes it absolute",
+          "[cli][protocol]") {
+  // No target given: the offset, recorded as such, so every seed is sheared
+  // from below its own jamming point.
+  const std::string offset = test::temp_path("cli_shear_default_target.h5");
+  const Run r = jamode_cli(plus(small_run("shear", offset), {"--seed", "3"}));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const FileHeader h = read_header(offset);
+  CHECK(std::stod(h.parameters.at("phi_t_offset")) == 0.002);
+  CHECK_FALSE(h.parameters.count("phi_t"));
+  const auto records = records_of(offset);
+  REQUIRE(records.size() == 1);
+  const PackingRecord& rec = records.begin()->second;
+  INFO(rec.status);
+  REQUIRE(rec.status != "failed");
+  CHECK(rec.scalars.at("phi_t") ==
+        Approx(rec.scalars.at("phi_J_compression") - 0.002).margin(1e-12));
+  CHECK(rec.scalars.at("phi_t") < rec.scalars.at("phi_J_compression"));
+
+  // --phi-t: the absolute target, and no offset.
+  const std::string absolute = test::temp_path("cli_shear_absolute_target.h5");
+  const Run ra = jamode_cli(plus(small_run("shear", absolute),
+                                 {"--seed", "3", "--phi-t", "0.7", "--gamma-max", "0.01"}));
+  INFO(ra.err);
+  REQUIRE(ra.code == 0);
+  const FileHeader ha = read_header(absolute);
+  CHECK(std::stod(ha.parameters.at("phi_t")) == 0.7);
+  CHECK_FALSE(ha.parameters.count("phi_t_offset"));
+  for (const auto& [id, rec_a] : records_of(absolute)) CHECK(rec_a.scalars.at("phi_t") == 0.7);
+}
+
 TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no output",
           "[cli][protocol]") {
   const std::string out = test::temp_path("cli_bad.h5");
@@ -409,6 +441,9 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "compress", "--phi0", "1"}, "phi must lie in (0, 1)"},
       {{"--protocol", "compress", "--phi0", "0.71"}, "random sequential addition"},
       {{"--protocol", "shear", "--phi-t", "1.2"}, "phi_t"},
+      {{"--protocol", "shear", "--phi-t", "nan"}, "give exactly one of phi_t and phi_t_offset"},
+      {{"--protocol", "shear", "--phi-t", "0.8", "--phi-t-offset", "0.01"}, "--phi-t"},
+      {{"--protocol", "shear", "--phi-t-offset", "0"}, "phi_t_offset must lie in (0, 0.5)"},
       {{"--protocol", "shear", "--gamma-max", "-1"}, "gamma_max"},
       {{"--protocol", "compress", "--u-tol", "0"}, "u_tol"},
       {{"--protocol", "compress", "--stop", "soon"}, "--stop"},
