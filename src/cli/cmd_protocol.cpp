@@ -189,6 +189,9 @@ void validate(ProtocolArgs& a) {
                       (a.protocol == "A" ? "shear" : "compression") + "-jammed packings");
   if (!from_file && !a.input.empty())
     throw ConfigError("--input is for protocols A and B only");
+  if (from_file && a.jamming.regrow_step)
+    throw ConfigError("--regrow-step is for --protocol compress and shear (A and B take no "
+                      "bisection steps to regrow)");
   a.compression.start.n_disks = a.n_disks;
   a.compression.start.mu = a.mu;
   a.compression.start.seed = a.seed;
@@ -237,6 +240,8 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
   p["max_wall"] = exact(a.minimizer.max_wall_seconds);
   p["u_tol"] = exact(a.jamming.u_tol);
   p["certify"] = a.jamming.certify ? "yes" : "no";
+  // Only when set, so that files made before the option existed resume.
+  if (a.jamming.regrow_step) p["step_rule"] = "regrow";
   if (a.protocol == "A" || a.protocol == "B") {
     p["input"] = a.input;
     if (a.protocol == "B") {
@@ -701,13 +706,23 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     std::filesystem::remove_all(checkpoint_dir(a.out));
   } else if (exists) {
     // Resume: the file must be a jamode file of the same run.
+    // Both ways: a parameter written only when its option is set (drift,
+    // step_rule, B_reset) is in the file and not in this command when the
+    // file's run set it and this one does not.
     const FileHeader old = read_header(a.out);
-    for (const auto& [key, value] : header.parameters) {
-      auto it = old.parameters.find(key);
-      const std::string was = it == old.parameters.end() ? "(absent)" : it->second;
-      if (was != value)
+    std::set<std::string> keys;
+    for (const auto& [key, value] : header.parameters) keys.insert(key);
+    for (const auto& [key, value] : old.parameters) keys.insert(key);
+    auto value_in = [](const std::map<std::string, std::string>& p, const std::string& key) {
+      auto it = p.find(key);
+      return it == p.end() ? std::string("(absent)") : it->second;
+    };
+    for (const std::string& key : keys) {
+      const std::string was = value_in(old.parameters, key);
+      const std::string now = value_in(header.parameters, key);
+      if (was != now)
         throw ConfigError("--out " + a.out + " holds a run with other parameters (" + key +
-                          " = " + was + ", this command: " + value +
+                          " = " + was + ", this command: " + now +
                           "); give another --out, or --overwrite to replace it");
     }
   } else {
@@ -898,6 +913,10 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                "reset changes)")
       ->group(g)
       ->excludes("--B-reset-nascent");
+  app.add_flag("--regrow-step", a->jamming.regrow_step,
+               "compress/shear: double the step after each accepted one, back up to --dphi / "
+               "--dgamma (an experiment; SPEC 6.1 halves it and never lets it grow)")
+      ->group(g);
   app.add_option("--u-tol", a->jamming.u_tol, "jammed: U_tol < U/N < 2 U_tol")
       ->capture_default_str()
       ->group(g);

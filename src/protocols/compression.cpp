@@ -29,11 +29,13 @@ void CompressionOptions::validate() const {
   if (!msg.str().empty()) throw ConfigError(msg.str());
 }
 
-BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double phi_limit,
+BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double max_dphi,
+                                            double phi_limit,
                                             const Relaxer& relaxer, const JammingOptions& options,
                                             SolverStats& stats,
                                             const CompressionObserver& observer) {
-  const BisectionOptions b = options.bisection(BisectionGoal::jam, from.step, phi_limit);
+  const BisectionOptions b =
+      options.bisection(BisectionGoal::jam, from.step, phi_limit, max_dphi);
   // The step goes from the control value, not from the packing's measured phi,
   // so that phi follows the control without accumulating roundoff.
   auto trial = [&](const Packing& accepted, double phi, double step) {
@@ -47,13 +49,13 @@ BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, doubl
 }
 
 BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
-                                                 double dphi, double phi_limit,
+                                                 double dphi, double max_dphi, double phi_limit,
                                                  const Relaxer& relaxer,
                                                  const JammingOptions& options,
                                                  SolverStats& stats,
                                                  const CompressionObserver& observer) {
   return resume_compression(bisection_start(start, packing_fraction(start), start_energy, dphi),
-                            phi_limit, relaxer, options, stats, observer);
+                            max_dphi, phi_limit, relaxer, options, stats, observer);
 }
 
 ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer& relaxer,
@@ -81,7 +83,7 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
   BisectionResult<Packing> b;
   if (resumed) {
     result.stats = resumed->stats;
-    b = resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
+    b = resume_compression(std::move(resumed->run), options.dphi, resumed->limit, relaxer, jamming,
                            result.stats, offer);
   } else {
     Packing start;
@@ -93,7 +95,8 @@ ProtocolResult compression_jam(const CompressionOptions& options, const Relaxer&
       return failed;
     }
     const double start_energy = measure(start, relaxer.model).energy_per_disk;
-    b = compress_with_bisection(start, start_energy, options.dphi, options.phi_max, relaxer,
+    b = compress_with_bisection(start, start_energy, options.dphi, options.dphi, options.phi_max,
+                                relaxer,
                                 jamming, result.stats, offer);
   }
   result.counts += b.counts;

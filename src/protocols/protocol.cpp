@@ -36,6 +36,8 @@ void BisectionOptions::validate(const std::string& prefix) const {
     msg << prefix << "min_relative_step must lie in (0, 1) (got " << min_relative_step << ")";
   else if (std::isnan(limit))
     msg << prefix << "limit must not be NaN";
+  else if (!(max_step >= 0 && std::isfinite(max_step)))
+    msg << prefix << "max_step must be finite and >= 0 (got " << max_step << ")";
   else if (max_trials < 1)
     msg << prefix << "max_trials must be >= 1 (got " << max_trials << ")";
   if (!msg.str().empty()) throw ConfigError(msg.str());

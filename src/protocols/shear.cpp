@@ -50,7 +50,8 @@ ProtocolResult shear_run(BisectionResult<Packing> from, double gamma_limit,
                          const RunObserver& observer = {}) {
   result.protocol = "shear";
   result.rule = relaxer.minimizer.rule;
-  const BisectionOptions b = jamming.bisection(BisectionGoal::jam, from.step, gamma_limit);
+  const BisectionOptions b =
+      jamming.bisection(BisectionGoal::jam, from.step, gamma_limit, options.dgamma);
   auto trial = [&](const Packing& accepted, double, double step) {
     return relax_trial(
         accepted, [&](Packing& p) { shear_packing(p, step); }, relaxer, result.stats);
@@ -108,12 +109,13 @@ std::vector<BisectionResult<Packing>> thinned(const std::deque<BisectionResult<P
 /// bit, until one passes phi_t. Their statistics are not counted: the run
 /// made them once already.
 BisectionResult<Packing> replay_to(BisectionResult<Packing> from, double phi_t, double phi_max,
-                                   const Relaxer& relaxer, const JammingOptions& jamming) {
+                                   double max_dphi, const Relaxer& relaxer,
+                                   const JammingOptions& jamming) {
   struct Passed {};
   BisectionResult<Packing> last = from;
   SolverStats ignored;
   try {
-    resume_compression(std::move(from), phi_max, relaxer, jamming, ignored,
+    resume_compression(std::move(from), max_dphi, phi_max, relaxer, jamming, ignored,
                        [&](const BisectionResult<Packing>& run) {
                          if (run.control > phi_t) throw Passed{};
                          last = run;
@@ -217,11 +219,11 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     };
     // The energies of the window's states are recomputed when resuming from one.
     BisectionResult<Packing> cj =
-        resumed ? resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
-                                     pre.stats, observer)
+        resumed ? resume_compression(std::move(resumed->run), options.compression.dphi,
+                                     resumed->limit, relaxer, jamming, pre.stats, observer)
                 : compress_with_bisection(from.state, from.energy_per_disk, from.step,
-                                          options.compression.phi_max, relaxer, jamming,
-                                          pre.stats, observer);
+                                          options.compression.dphi, options.compression.phi_max,
+                                          relaxer, jamming, pre.stats, observer);
     pre.counts += cj.counts;
     if (cj.stop != BisectionStop::jammed) {
       pre.status = ProtocolStatus::failed;
@@ -251,7 +253,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     from = window.front().counts.accepted + 1 == next
                ? std::move(window.front())
                : replay_to(std::move(window.front()), phi_t, options.compression.phi_max,
-                           relaxer, jamming);
+                           options.compression.dphi, relaxer, jamming);
     from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
   }
   pre.phi_t = phi_t;
@@ -263,12 +265,13 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     };
     if (resumed_stage == "to_phi_t") {
       pre.stats = resumed->stats;
-      c = resume_compression(std::move(resumed->run), resumed->limit, relaxer, jamming,
-                             pre.stats, observer);
+      c = resume_compression(std::move(resumed->run), options.compression.dphi, resumed->limit,
+                             relaxer, jamming, pre.stats, observer);
     } else {
       // A fresh run from the state: its control is the state's own phi.
-      c = compress_with_bisection(from.state, from.energy_per_disk, from.step, phi_t, relaxer,
-                                  jamming, pre.stats, observer);
+      c = compress_with_bisection(from.state, from.energy_per_disk, from.step,
+                                  options.compression.dphi, phi_t, relaxer, jamming, pre.stats,
+                                  observer);
     }
     pre.counts += c.counts;
     if (c.stop == BisectionStop::jammed) {

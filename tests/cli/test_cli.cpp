@@ -262,6 +262,17 @@ TEST_CASE("protocol compress writes one record per seed with its status and stat
   const FileHeader h = read_header(out);
   CHECK(h.parameters.at("protocol") == "compress");
   CHECK(h.parameters.at("dphi") == "0.001");
+  CHECK_FALSE(h.parameters.count("step_rule"));  // SPEC's: only ever halved
+
+  // --regrow-step is another run, named in the header, which a SPEC-rule rerun
+  // does not resume.
+  const std::string regrow = test::temp_path("cli_compress_regrow.h5");
+  REQUIRE(jamode_cli(plus(small_run("compress", regrow), {"--seed", "2", "--regrow-step"})).code ==
+          0);
+  CHECK(read_header(regrow).parameters.at("step_rule") == "regrow");
+  const Run spec_rule = jamode_cli(plus(small_run("compress", regrow), {"--seed", "2"}));
+  CHECK(spec_rule.code == 2);
+  CHECK_THAT(spec_rule.err, Contains("step_rule"));
 
   // --jobs 1 gives the same results as --jobs 2.
   const std::string one = test::temp_path("cli_compress_jobs1.h5");
@@ -454,6 +465,7 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "A"}, "--input"},
       {{"--protocol", "B", "--input", "/nonexistent/file.h5"}, "file.h5"},
       {{"--protocol", "compress", "--input", "x.h5"}, "--input"},
+      {{"--protocol", "B", "--input", "x.h5", "--regrow-step"}, "--regrow-step is for"},
       {{"--protocol", "compress", "generate"}, ""},
   };
   for (const Case& c : cases) {

@@ -132,3 +132,85 @@ TEST_CASE("bisection stops on step underflow - failed trials and the trial cap",
     CHECK_THROWS_AS(advance_with_bisection(0.0, 0.0, 0.0, trial_of(Ramp{1, 1}), o), ConfigError);
   }
 }
+
+TEST_CASE("max_step > 0 (--regrow-step, not SPEC): the step doubles back after each accept",
+          "[protocols][bisection]") {
+  SECTION("on a fixed jamming point it still stops in the window, never past an overshoot") {
+    const Ramp u{0.8123456789, 1e-12};
+    BisectionOptions o;
+    o.initial_step = 1e-2;
+    o.max_step = 1e-2;
+    std::vector<double> steps;
+    auto r = advance_with_bisection(0.3, 0.3, 0.0, trial_of(u, &steps), o,
+                                    [&](const BisectionResult<double>& p) {
+                                      CHECK(u(p.state) <= o.u_tol);
+                                      CHECK(std::fabs(p.step) <= o.max_step);
+                                    });
+    REQUIRE(r.stop == BisectionStop::jammed);
+    CHECK(u(r.state) > o.u_tol);
+    CHECK(u(r.state) < 2 * o.u_tol);
+    // After an accepted trial the next step is twice it (capped), after a
+    // discarded one half of it.
+    double x = 0.3;
+    for (std::size_t k = 0; k + 1 < steps.size(); ++k) {
+      const bool accepted = u(x + steps[k]) <= o.u_tol;
+      INFO("trial " << k);
+      if (accepted) {
+        CHECK(steps[k + 1] == std::fmin(2 * steps[k], o.max_step));
+        x += steps[k];
+      } else {
+        CHECK(steps[k + 1] == 0.5 * steps[k]);
+      }
+    }
+    CHECK(r.counts.halvings > 0);
+  }
+  SECTION("a jamming point that recedes: SPEC's rule crawls, regrowth does not") {
+    // The accepted state jams at x = 0.5 until it passes 0.5 - 1e-7; then it
+    // "rearranges" and jams only at 0.51. Under the halving rule the run
+    // reaches 0.5 - 1e-7 at a step of ~1e-7 and has to cross 0.01 with it.
+    auto trial = [](const double& x, double, double step) {
+      BisectionTrial<double> t;
+      t.state = x + step;
+      const double x_jam = x < 0.5 - 1e-7 ? 0.5 : 0.51;
+      const double d = t.state - x_jam;
+      t.energy_per_disk = d > 0 ? 1e-4 * d * d : 0.0;  // the window: 1e-6 < d < 1.4e-6
+      return t;
+    };
+    BisectionOptions o;
+    o.initial_step = 1e-3;
+    // From 0.40037 the 1e-3 grid steps over 0.5 - 1e-7 only after the halvings.
+    const auto fixed = advance_with_bisection(0.40037, 0.40037, 0.0, trial, o);
+    o.max_step = 1e-3;
+    const auto regrown = advance_with_bisection(0.40037, 0.40037, 0.0, trial, o);
+    REQUIRE(fixed.stop == BisectionStop::jammed);
+    REQUIRE(regrown.stop == BisectionStop::jammed);
+    for (const auto* r : {&fixed, &regrown}) {
+      CHECK(r->control > 0.51);
+      CHECK(r->control < 0.51 + 1.5e-6);
+    }
+    // The crossing of 0.01 at a step of about 2e-6: some 5000 trials.
+    CHECK(fixed.counts.trials > 5000);
+    CHECK(regrown.counts.trials < 200);
+  }
+  SECTION("resumed from any accepted state, the same run") {
+    const Ramp u{0.8123456789, 1e-12};
+    BisectionOptions o;
+    o.initial_step = 1e-2;
+    o.max_step = 1e-2;
+    std::vector<BisectionResult<double>> seen;
+    const auto whole = advance_with_bisection(
+        0.3, 0.3, 0.0, trial_of(u), o, [&](const BisectionResult<double>& p) { seen.push_back(p); });
+    REQUIRE(seen.size() > 10);
+    for (std::size_t k : {std::size_t{0}, seen.size() / 2, seen.size() - 1}) {
+      const auto resumed = resume_bisection(seen[k], trial_of(u), o);
+      CHECK(resumed.state == whole.state);
+      CHECK(resumed.counts.trials == whole.counts.trials);
+      CHECK(resumed.counts.halvings == whole.counts.halvings);
+    }
+  }
+  SECTION("a negative max_step is refused") {
+    BisectionOptions o;
+    o.max_step = -1.0;
+    CHECK_THROWS_AS(advance_with_bisection(0.0, 0.0, 0.0, trial_of(Ramp{1, 1}), o), ConfigError);
+  }
+}

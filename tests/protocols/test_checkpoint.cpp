@@ -141,6 +141,33 @@ TEST_CASE("compression resumed from a checkpoint ends as the run never stopped -
   }
 }
 
+TEST_CASE("a compression under --regrow-step resumes from a checkpoint to the bit",
+          "[protocols][checkpoint]") {
+  // The regrowth depends on the step alone, which the checkpoint holds.
+  JammingOptions regrow;
+  regrow.regrow_step = true;
+  const Relaxer relaxer = test::relaxer_for("fire");
+  const CompressionOptions c = test::small_compression(3, 1.0);
+  Recorder rec;
+  const ProtocolResult whole = compression_jam(c, relaxer, regrow, &rec);
+  CHECK(whole.status == ProtocolStatus::jammed_certified);
+  REQUIRE(whole.counts.halvings > 0);
+  // After a halving the step grew back to dphi (a checkpoint after a halving
+  // whose next step is dphi), which SPEC's rule never lets it do.
+  bool grew = false;
+  for (const std::string& bytes : rec.saved) {
+    const ProtocolCheckpoint ck = checkpoint_from_bytes(bytes);
+    grew = grew || (ck.run.counts.halvings > 0 && std::fabs(ck.run.step) == c.dphi);
+  }
+  CHECK(grew);
+  REQUIRE(rec.saved.size() >= 3);
+  for (const std::size_t k : {rec.saved.size() / 3, rec.saved.size() - 1}) {
+    INFO("resumed from checkpoint " << k << " of " << rec.saved.size());
+    Recorder again(rec.saved[k]);
+    check_same_result(whole, compression_jam(c, relaxer, regrow, &again));
+  }
+}
+
 /// Runs `s` keeping every checkpoint, checks which stages offered them, and
 /// resumes from one mid-way through each stage (and from the last one before
 /// phi_J, whose window the run to phi_t starts from): each resumed run ends

@@ -5,7 +5,8 @@
 // From the last accepted state a trial applies one step to a *copy* of it and
 // minimizes; with e = U/N of the minimized trial and U_tol the tolerance:
 //   goal jam (compression, shear):
-//     e <= U_tol             accept, keep the step, go on;
+//     e <= U_tol             accept, keep the step (or, with max_step > 0,
+//                            double it up to max_step), go on;
 //     U_tol < e < 2 U_tol    accept and stop: jammed;
 //     e >= 2 U_tol           discard the trial (the accepted state was never
 //                            touched: reverting is free) and halve the step.
@@ -21,7 +22,10 @@
 // Written as a template over the state so that the logic is tested on a
 // synthetic 1-D "energy" as well as run on packings. The paper's rule halves
 // the step and then keeps the halved step for the following trials; so does
-// this loop (the step only ever shrinks).
+// this loop by default (SPEC 6.1: the step only ever shrinks). max_step > 0 is
+// an experiment, not SPEC: the step grows back after accepted trials, so that a
+// run whose jamming point recedes (FIRE at large mu) is not left crawling at a
+// step of 1e-8. The rule depends on the step alone, so a run resumes exactly.
 #pragma once
 
 #include <cmath>
@@ -59,6 +63,9 @@ struct BisectionOptions {
   double min_relative_step = 1e-14;
   /// The control never passes it (in the step's direction); infinite: no cap.
   double limit = std::numeric_limits<double>::infinity();
+  /// 0 (SPEC 6.1): the step never grows. > 0 (not SPEC): after each trial
+  /// accepted below U_tol (goal jam) the step doubles, up to this size.
+  double max_step = 0.0;
   std::int64_t max_trials = 1'000'000;
   /// Throws ConfigError naming the bad field; `prefix` names the caller's
   /// options ("shear.").
@@ -175,6 +182,8 @@ BisectionResult<State> resume_bisection(BisectionResult<State> from, TrialFn&& t
     if (e <= options.u_tol) {
       accept();
       if (at_limit) return stop(BisectionStop::limit, "limit reached unjammed");
+      if (options.max_step > 0.0)
+        step = direction * std::fmin(2.0 * std::fabs(step), options.max_step);
       go_on();
       continue;
     }

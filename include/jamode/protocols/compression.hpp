@@ -42,16 +42,20 @@ struct CompressionOptions {
 using CompressionObserver = std::function<void(const BisectionResult<Packing>&)>;
 
 /// The bisection run of a compression from `start` (accepted: U/N <= U_tol),
-/// stopping at jamming or at `phi_limit` (landed on exactly).
+/// stopping at jamming or at `phi_limit` (landed on exactly). `dphi` is its
+/// first step and `max_dphi` the protocol's initial one (the cap of
+/// JammingOptions::regrow_step).
 BisectionResult<Packing> compress_with_bisection(const Packing& start, double start_energy,
-                                                 double dphi, double phi_limit,
+                                                 double dphi, double max_dphi, double phi_limit,
                                                  const Relaxer& relaxer,
                                                  const JammingOptions& options,
                                                  SolverStats& stats,
                                                  const CompressionObserver& observer = {});
 
-/// Goes on with a compression run from `from`, as an observer saw it.
-BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double phi_limit,
+/// Goes on with a compression run from `from`, as an observer saw it
+/// (`max_dphi` as for compress_with_bisection).
+BisectionResult<Packing> resume_compression(BisectionResult<Packing> from, double max_dphi,
+                                            double phi_limit,
                                             const Relaxer& relaxer, const JammingOptions& options,
                                             SolverStats& stats,
                                             const CompressionObserver& observer = {});

@@ -64,10 +64,17 @@ struct JammingOptions {
   /// more than this fraction of <f_n>: forces the strict rule (balance to
   /// 1e-6 <f_n>) resolves to 1%. See analysis/compare.hpp.
   double network_resolution = 1e-4;
+  /// Not SPEC (6.1 never lets the step grow): after each accepted trial the
+  /// step doubles back up to the protocol's initial step (BisectionOptions::
+  /// max_step). For studies of the step rule; off by default.
+  bool regrow_step = false;
   void validate() const;
-  /// The stepping loop's options under these tolerances and caps.
-  BisectionOptions bisection(BisectionGoal goal, double initial_step, double limit) const {
+  /// The stepping loop's options under these tolerances and caps; `max_step`
+  /// is the protocol's initial step, which regrow_step lets the step regain.
+  BisectionOptions bisection(BisectionGoal goal, double initial_step, double limit,
+                             double max_step = 0.0) const {
     BisectionOptions b;
+    b.max_step = regrow_step ? std::fabs(max_step) : 0.0;
     b.goal = goal;
     b.u_tol = u_tol;
     b.initial_step = initial_step;
