@@ -215,6 +215,17 @@ if(EXISTS /usr/bin/python3)
     FAIL_REGULAR_EXPRESSION "phi_J n/a")  # a mean it could not read
 endif()
 
+# validate/step_rule.py at its smoke scale: two N = 16 FIRE compressions at
+# mu = 1 under SPEC's step rule and under --regrow-step, the table and figure.
+if(EXISTS /usr/bin/python3)
+  set(srs ${CMAKE_CURRENT_BINARY_DIR}/step_rule_smoke)
+  add_test(NAME validate.step_rule_smoke
+           COMMAND /bin/sh -c "rm -rf '${srs}' && /usr/bin/python3 \
+'${PROJECT_SOURCE_DIR}/validate/step_rule.py' '$<TARGET_FILE:jamode>' '${srs}/work' '${srs}/out' \
+  --scale smoke && grep -q '^regrow: 2 jammed of 2' '${srs}/out/step_rule_N16_mu1.md'")
+  set_tests_properties(validate.step_rule_smoke PROPERTIES TIMEOUT 120 LABELS validate)
+endif()
+
 # The same for the integrator cross-check (validate/cross_check.cpp): its quick
 # run exits 0 only if the fitted orders lie in their stated bands (velocity
 # Verlet second order on the segments without mode changes and on the
