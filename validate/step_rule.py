@@ -25,7 +25,7 @@ has reached. `--report-only` runs nothing.
 `--scale smoke` is the ctest run: N = 16, mu = 1, seeds 1-2, dphi 1e-3, FIRE.
 
 Writes OUT_DIR/step_rule_N<N>_mu<MU>.csv (a row per seed and rule),
-step_rule_N<N>_mu<MU>.png (phi reached and minimizations, rule against rule)
+step_rule_N<N>_mu<MU>.png (phi reached and force evaluations, rule against rule)
 and step_rule_N<N>_mu<MU>.md (the table). Exits 1 if jamode fails, 2 on bad
 arguments.
 """
@@ -178,9 +178,10 @@ def plot(out_dir, name, by_seed):
         ax1.plot(number(a, "phi"), number(b, "phi"), marker, color="tab:blue" if done else "tab:red",
                  fillstyle="full" if done else "none")
         ax1.annotate(str(seed), (number(a, "phi"), number(b, "phi")), fontsize=7)
-        ax2.plot(number(a, "minimizations"), number(b, "minimizations"), marker,
+        ax2.plot(number(a, "solver_rhs_evals"), number(b, "solver_rhs_evals"), marker,
                  color="tab:blue" if done else "tab:red", fillstyle="full" if done else "none")
-        ax2.annotate(str(seed), (number(a, "minimizations"), number(b, "minimizations")), fontsize=7)
+        ax2.annotate(str(seed), (number(a, "solver_rhs_evals"), number(b, "solver_rhs_evals")),
+                     fontsize=7)
     for ax in (ax1, ax2):
         lo, hi = ax.get_xlim()
         lo2, hi2 = ax.get_ylim()
@@ -191,9 +192,9 @@ def plot(out_dir, name, by_seed):
     ax1.set_title("phi_J (open: a side failed or in progress)", fontsize=9)
     ax2.set_xscale("log")
     ax2.set_yscale("log")
-    ax2.set_xlabel("minimizations, SPEC rule")
-    ax2.set_ylabel("minimizations, --regrow-step")
-    ax2.set_title("cost", fontsize=9)
+    ax2.set_xlabel("force evaluations, SPEC rule")
+    ax2.set_ylabel("force evaluations, --regrow-step")
+    ax2.set_title("cost (in progress: spent so far)", fontsize=9)
     save_figure(fig, out_dir, name)
 
 
