@@ -425,10 +425,15 @@ def execute(run, sc, jamode, work_dir, jobs):
         run_ensemble(jamode, os.path.join(work_dir, run["file"]), run["N"], run["mu"],
                      run["count"], seed, sc["cj_extra"], jobs)
     elif run["kind"] == "sj":
+        # The CJ ensemble of the same N and mu (made first, with the same
+        # compression options) gives each seed's phi_J: the SJ run's packings
+        # are the same, without its own compression to phi_J (README).
+        cj = cj_name(sc, run["N"], run["mu"])
+        known = ["--phi-J-from", cj] if os.path.exists(os.path.join(work_dir, cj)) else []
         run_jamode(jamode, ["--protocol", "shear", "--quiet", "--N", str(run["N"]),
                             "--mu", mu_text(run["mu"]), "--phi-t-offset", f"{run['offset']:g}",
                             "--count", str(run["count"]), "--jobs", str(jobs),
-                            "--out", run["file"]] + seed + sc["sj_extra"], work_dir)
+                            "--out", run["file"]] + known + seed + sc["sj_extra"], work_dir)
     elif run["kind"] == "A":
         run_jamode(jamode, ["--protocol", "A", "--quiet", "--input", run["source"],
                             "--out", run["file"]], work_dir)

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cctype>
@@ -83,6 +84,7 @@ struct ProtocolArgs {
   MinimizerOptions minimizer;
   std::string stop = "strict";
   std::string input;
+  std::string phi_J_from;  ///< shear: each seed's compression phi_J from this file
   std::string out;
   bool overwrite = false;
   int jobs = 1;
@@ -189,6 +191,8 @@ void validate(ProtocolArgs& a) {
                       (a.protocol == "A" ? "shear" : "compression") + "-jammed packings");
   if (!from_file && !a.input.empty())
     throw ConfigError("--input is for protocols A and B only");
+  if (!a.phi_J_from.empty() && a.protocol != "shear")
+    throw ConfigError("--phi-J-from is for --protocol shear (with --phi-t-offset, the default)");
   if (from_file && a.jamming.regrow_step)
     throw ConfigError("--regrow-step is for --protocol compress and shear (A and B take no "
                       "bisection steps to regrow)");
@@ -199,6 +203,9 @@ void validate(ProtocolArgs& a) {
   if (!from_file) check_box_fits(a.compression);
   if (a.protocol == "shear") {
     if (!a.phi_t_given && std::isnan(a.phi_t_offset)) a.phi_t_offset = kDefaultPhiTOffset;
+    if (!a.phi_J_from.empty() && std::isnan(a.phi_t_offset))
+      throw ConfigError("--phi-J-from gives each seed's phi_J for --phi-t-offset, not for an "
+                        "absolute --phi-t");
     named("--phi-t/--phi-t-offset/--dgamma/--gamma-max", [&] { shear_options(a).validate(); });
   }
   if (a.protocol == "B") named("--delta-gamma/--B-max-strain", [&] { a.b.validate(); });
@@ -266,6 +273,26 @@ std::map<std::string, std::string> run_parameters(const ProtocolArgs& a) {
     }
   }
   return p;
+}
+
+/// The first parameter, over the keys of both maps but `skip`, whose values
+/// differ (a key one map lacks reads "(absent)"): {key, in a, in b}.
+std::optional<std::array<std::string, 3>> first_difference(
+    const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b,
+    const std::set<std::string>& skip = {}) {
+  std::set<std::string> keys;
+  for (const auto& [key, value] : a) keys.insert(key);
+  for (const auto& [key, value] : b) keys.insert(key);
+  auto value_in = [](const std::map<std::string, std::string>& p, const std::string& key) {
+    auto it = p.find(key);
+    return it == p.end() ? std::string("(absent)") : it->second;
+  };
+  for (const std::string& key : keys) {
+    if (skip.count(key)) continue;
+    std::string in_a = value_in(a, key), in_b = value_in(b, key);
+    if (in_a != in_b) return std::array<std::string, 3>{key, in_a, in_b};
+  }
+  return std::nullopt;
 }
 
 /// Seed k of an ensemble is seed + k; its record id is the seed, 6 digits.
@@ -644,12 +671,31 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     }
     ShearOptions s = shear;
     s.compression.start.seed = t.seed;
+    if (t.source && t.source->status == "failed") {
+      // --phi-J-from, a seed whose compression failed in a minimization (or
+      // by the bisection's step or trial cap): this run's compression to
+      // phi_J is the same one and would fail the same way, at the same
+      // state, so its record is made from the file's.
+      ProtocolResult r;
+      r.protocol = "shear";
+      r.rule = relaxer.minimizer.rule;
+      r.status = ProtocolStatus::failed;
+      r.packing = t.source->packing;
+      r.reason = "compression to phi_J: " + t.source->labels.at("reason");
+      r.energy_per_disk = measure(r.packing, relaxer.model).energy_per_disk;
+      return r;
+    }
+    if (t.source) s.phi_J_known = t.source->scalars.at("phi_J");  // --phi-J-from
     return shear_jam(s, relaxer, a.jamming, store.get());
   };
   // A result that run_guarded made from an exception knows no protocol.
   auto finish = [&](const Task& t, const ProtocolResult& r) {
     PackingRecord rec = to_record(r, t.id, t.seed, a.backend.name);
     if (rec.protocol.empty()) rec.protocol = a.protocol;
+    // Its counts and statistics leave out the compression past phi_t.
+    if (a.protocol == "shear" && t.source)
+      rec.labels["phi_J_compression_from"] =
+          std::filesystem::path(a.phi_J_from).filename().string();
     return Finished{std::move(rec), r.energy_per_disk};
   };
   // Under MPI: task bytes in, result bytes out, a task's exception becoming a
@@ -692,8 +738,54 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
               << " others skipped (not protocol " << wanted << ", jammed)\n";
     for (const PackingRecord& r : inputs) tasks.push_back(Task{r.id, r.seed, &r});
   } else {
-    for (int k = 0; k < a.count; ++k)
-      tasks.push_back(Task{seed_id(a.seed + k), a.seed + static_cast<std::uint64_t>(k), nullptr});
+    // --phi-J-from: each seed's compression phi_J, from a compress file of the
+    // same compression (every parameter but the shear's own), carried by the
+    // task as its source record. A seed it has no jammed packing of runs its
+    // own compression to phi_J.
+    std::map<std::uint64_t, const PackingRecord*> cj_by_seed;
+    if (!a.phi_J_from.empty()) {
+      const FileHeader cj_header = read_header(a.phi_J_from);
+      std::map<std::string, std::string> cj_params = cj_header.parameters;
+      if (cj_params["protocol"] != "compress")
+        throw InputError("--phi-J-from " + a.phi_J_from + ": not a compress run (protocol " +
+                         cj_params["protocol"] + ")");
+      if (auto d = first_difference(cj_params, parameters,
+                                    {"protocol", "phi_t", "phi_t_offset", "dgamma", "gamma_max",
+                                     "certify"}))
+        throw InputError("--phi-J-from " + a.phi_J_from + ": its compression differs from this "
+                         "run's (" + (*d)[0] + " = " + (*d)[1] + ", this command: " + (*d)[2] +
+                         "), so its phi_J values are not this run's");
+      inputs = read_packings(a.phi_J_from);
+      // A failed compression whose failure is the bisection's own (a failed
+      // minimization, the step underflow or the trial cap) is the same failure
+      // here; phi_max reached and an RSA start that could not be made are
+      // left to this run, whose records of them read otherwise.
+      auto same_failure = [](const PackingRecord& r) {
+        auto why = r.labels.find("reason");
+        return r.status == "failed" && why != r.labels.end() && !why->second.empty() &&
+               why->second.rfind("reached phi_max", 0) != 0 &&
+               why->second.rfind("rsa_cap", 0) != 0;
+      };
+      for (const PackingRecord& r : inputs)
+        if (r.protocol == "compress" &&
+            (((r.status == "jammed_certified" || r.status == "jammed_uncertified") &&
+              r.scalars.count("phi_J")) ||
+             same_failure(r)))
+          cj_by_seed[r.seed] = &r;
+    }
+    for (int k = 0; k < a.count; ++k) {
+      const std::uint64_t seed = a.seed + static_cast<std::uint64_t>(k);
+      auto it = cj_by_seed.find(seed);
+      tasks.push_back(Task{seed_id(seed), seed, it == cj_by_seed.end() ? nullptr : it->second});
+    }
+    if (!a.phi_J_from.empty())
+      ctx.out << "--phi-J-from " << a.phi_J_from << ": the phi_J of "
+              << std::count_if(tasks.begin(), tasks.end(),
+                               [](const Task& t) { return t.source && t.source->status != "failed"; })
+              << " of " << tasks.size() << " seeds, the failed compression of "
+              << std::count_if(tasks.begin(), tasks.end(),
+                               [](const Task& t) { return t.source && t.source->status == "failed"; })
+              << " (the others compress to their own)\n";
   }
 
   FileHeader header;
@@ -710,21 +802,10 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     // step_rule, B_reset) is in the file and not in this command when the
     // file's run set it and this one does not.
     const FileHeader old = read_header(a.out);
-    std::set<std::string> keys;
-    for (const auto& [key, value] : header.parameters) keys.insert(key);
-    for (const auto& [key, value] : old.parameters) keys.insert(key);
-    auto value_in = [](const std::map<std::string, std::string>& p, const std::string& key) {
-      auto it = p.find(key);
-      return it == p.end() ? std::string("(absent)") : it->second;
-    };
-    for (const std::string& key : keys) {
-      const std::string was = value_in(old.parameters, key);
-      const std::string now = value_in(header.parameters, key);
-      if (was != now)
-        throw ConfigError("--out " + a.out + " holds a run with other parameters (" + key +
-                          " = " + was + ", this command: " + now +
-                          "); give another --out, or --overwrite to replace it");
-    }
+    if (auto d = first_difference(old.parameters, header.parameters))
+      throw ConfigError("--out " + a.out + " holds a run with other parameters (" + (*d)[0] +
+                        " = " + (*d)[1] + ", this command: " + (*d)[2] +
+                        "); give another --out, or --overwrite to replace it");
   } else {
     check_output_path(a.out, false);
   }
@@ -892,6 +973,11 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                  "shear: phi_t = (the seed's own compression phi_J) - this; the default, "
                  "at " + exact(kDefaultPhiTOffset) + ", when --phi-t is not given")
       ->excludes(phi_t)
+      ->group(g);
+  app.add_option("--phi-J-from", a->phi_J_from,
+                 "shear: each seed's compression phi_J from this compress file of the same "
+                 "parameters; its compression then stops at phi_J - offset (the same packings, "
+                 "without the run to phi_J)")
       ->group(g);
   app.add_option("--dgamma", a->dgamma, "shear: initial strain step")->capture_default_str()->group(g);
   app.add_option("--gamma-max", a->gamma_max, "shear: strain at which a run is unjammed")

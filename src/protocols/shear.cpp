@@ -30,6 +30,8 @@ void ShearOptions::validate() const {
         << compression.phi_max << ") (got " << phi_t << ")";
   else if (offset && !(phi_t_offset > 0 && phi_t_offset < 0.5))
     msg << "shear.phi_t_offset must lie in (0, 0.5) (got " << phi_t_offset << ")";
+  else if (!std::isnan(phi_J_known) && !(phi_J_known > 0 && phi_J_known < 1))
+    msg << "shear.phi_J_known must lie in (0, 1) (got " << phi_J_known << ")";
   else if (!(dgamma > 0 && dgamma < 0.1))
     msg << "shear.dgamma must lie in (0, 0.1) (got " << dgamma << ")";
   else if (!(gamma_max > 0 && std::isfinite(gamma_max)))
@@ -151,6 +153,8 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
   pre.rule = relaxer.minimizer.rule;
   double phi_t = options.phi_t;
   const bool by_offset = !std::isnan(options.phi_t_offset);
+  if (!std::isnan(options.phi_J_known) && !by_offset)
+    throw ConfigError("shear: phi_J_known is for phi_t_offset runs");
 
   // Offers a checkpoint of the run in progress at `stage`.
   using Window = std::deque<BisectionResult<Packing>>;
@@ -212,20 +216,53 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
       window.assign(resumed->window.begin(), resumed->window.end());
     else
       window.push_back(from);
+    // A known phi_J: the run stops at its first accepted state past phi_t.
+    const bool known = !std::isnan(options.phi_J_known);
+    const double phi_t_known = options.phi_J_known - offset;
+    struct PassedPhiT {};
+    BisectionCounts counts_at_stop;
     auto observer = [&](const BisectionResult<Packing>& run) {
       window.push_back(run);
       while (window.size() >= 2 && window[1].control <= run.control - offset) window.pop_front();
       offer("to_phi_J", run, options.compression.phi_max, {}, pre.stats, &window);
+      if (known && run.control > phi_t_known) {
+        counts_at_stop = run.counts;
+        throw PassedPhiT{};
+      }
     };
     // The energies of the window's states are recomputed when resuming from one.
-    BisectionResult<Packing> cj =
-        resumed ? resume_compression(std::move(resumed->run), options.compression.dphi,
-                                     resumed->limit, relaxer, jamming, pre.stats, observer)
-                : compress_with_bisection(from.state, from.energy_per_disk, from.step,
-                                          options.compression.dphi, options.compression.phi_max,
-                                          relaxer, jamming, pre.stats, observer);
-    pre.counts += cj.counts;
-    if (cj.stop != BisectionStop::jammed) {
+    BisectionResult<Packing> cj;
+    bool passed = false;
+    try {
+      cj = resumed ? resume_compression(std::move(resumed->run), options.compression.dphi,
+                                        resumed->limit, relaxer, jamming, pre.stats, observer)
+                   : compress_with_bisection(from.state, from.energy_per_disk, from.step,
+                                             options.compression.dphi,
+                                             options.compression.phi_max, relaxer, jamming,
+                                             pre.stats, observer);
+    } catch (const PassedPhiT&) {
+      passed = true;
+    }
+    if (passed) {
+      pre.counts += counts_at_stop;
+      pre.phi_J_compression = options.phi_J_known;
+    } else {
+      pre.counts += cj.counts;
+    }
+    if (!passed && cj.stop == BisectionStop::jammed && known &&
+        packing_fraction(cj.state) != options.phi_J_known) {
+      std::ostringstream why;
+      why.precision(17);
+      why << "the known compression phi_J " << options.phi_J_known
+          << " is not this run's: it jammed at " << packing_fraction(cj.state)
+          << " (the file of phi_J values was made with other options)";
+      pre.status = ProtocolStatus::failed;
+      pre.reason = why.str();
+      pre.packing = std::move(cj.state);
+      pre.energy_per_disk = cj.energy_per_disk;
+      return finish(std::move(pre));
+    }
+    if (!passed && cj.stop != BisectionStop::jammed) {
       pre.status = ProtocolStatus::failed;
       pre.packing = std::move(cj.state);
       pre.energy_per_disk = cj.energy_per_disk;
@@ -234,7 +271,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
                                                     : cj.reason);
       return finish(std::move(pre));
     }
-    pre.phi_J_compression = packing_fraction(cj.state);
+    if (!passed) pre.phi_J_compression = packing_fraction(cj.state);
     phi_t = pre.phi_J_compression - offset;
     if (!(phi_t > options.compression.start.phi)) {
       std::ostringstream why;
@@ -242,13 +279,14 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
           << options.compression.start.phi;
       pre.status = ProtocolStatus::failed;
       pre.reason = why.str();
-      pre.packing = std::move(cj.state);
+      pre.packing = passed ? window.back().state : std::move(cj.state);
       return finish(std::move(pre));
     }
     while (window.size() >= 2 && window[1].control <= phi_t) window.pop_front();
     // The next accepted state after the front, as far as the window knows; a
     // gap before it (a window thinned in a checkpoint) may hide the real last
     // state at or below phi_t, which is then made again.
+    // (Stopped past phi_t, the window holds the state that passed it.)
     const std::int64_t next = window.size() >= 2 ? window[1].counts.accepted : cj.counts.accepted;
     from = window.front().counts.accepted + 1 == next
                ? std::move(window.front())

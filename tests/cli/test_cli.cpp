@@ -22,6 +22,7 @@
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/core/random.hpp"
 #include "jamode/io/packing_file.hpp"
+#include "jamode/io/record_bytes.hpp"
 
 #include "support.hpp"
 #include "jamode/cli/cli.hpp"
@@ -395,6 +396,102 @@ TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cl
                                 "--count", "6", "--seed", "2", "--out", out});
   CHECK(other.code == 2);
   CHECK_THAT(other.err, Contains("dphi"));
+}
+
+TEST_CASE("shear with phi_J from a compress file (--phi-J-from): the plain run's packings without the compression past phi_t",
+          "[cli][protocol]") {
+  const std::string cj = test::temp_path("cli_phi_j_from_cj.h5");
+  const std::string plain = test::temp_path("cli_phi_j_from_plain.h5");
+  const std::string fast = test::temp_path("cli_phi_j_from_fast.h5");
+  // Seeds 2-3 compressed; the shear runs take seeds 2-4, so seed 4 has no
+  // phi_J in the file and runs its own compression.
+  REQUIRE(jamode_cli(plus(small_run("compress", cj), {"--seed", "2", "--count", "2"})).code == 0);
+  const std::vector<std::string> sj = {"--seed", "2", "--count", "3", "--phi-t-offset", "0.005",
+                                       "--gamma-max", "0.05"};
+  REQUIRE(jamode_cli(plus(small_run("shear", plain), sj)).code == 0);
+  const Run r = jamode_cli(plus(small_run("shear", fast), plus(sj, {"--phi-J-from", cj})));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Contains("the phi_J of 2 of 3 seeds"));
+  const auto a = records_of(plain), b = records_of(fast);
+  REQUIRE(a.size() == 3);
+  REQUIRE(b.size() == 3);
+  for (const auto& [id, x] : a) {
+    INFO("packing " << id << ": " << x.status);
+    const PackingRecord& y = b.at(id);
+    CHECK(x.status == y.status);
+    PackingRecord px, py;  // the packings alone, every double to the bit
+    px.packing = x.packing;
+    py.packing = y.packing;
+    CHECK(record_to_bytes(px) == record_to_bytes(py));
+    // Every stored number but the cost of the run (its counts, solver
+    // statistics and wall time).
+    int compared = 0;
+    for (const auto& [name, u] : x.scalars) {
+      const bool cost = name.rfind("solver_", 0) == 0 || name.rfind("events_", 0) == 0 ||
+                        name == "minimizations" || name == "accepted_steps" ||
+                        name == "bisection_halvings" || name.find("wall") != std::string::npos;
+      if (cost) continue;
+      INFO(name);
+      REQUIRE(y.scalars.count(name));
+      const double v = y.scalars.at(name);
+      CHECK((u == v || (std::isnan(u) && std::isnan(v))));
+      ++compared;
+    }
+    CHECK(compared >= 5);
+    const bool from_file = id != "000004";
+    CHECK(y.labels.count("phi_J_compression_from") == (from_file ? 1u : 0u));
+    if (from_file) CHECK(y.scalars.at("minimizations") < x.scalars.at("minimizations"));
+  }
+  // A compression that failed in a minimization fails the same way in the
+  // shear run: its record is made from the file's, the same as the plain run's.
+  const std::string cj_failed = test::temp_path("cli_phi_j_from_cj_failed.h5");
+  const std::string plain_failed = test::temp_path("cli_phi_j_from_plain_failed.h5");
+  const std::string fast_failed = test::temp_path("cli_phi_j_from_fast_failed.h5");
+  const std::vector<std::string> cap = {"--seed", "2", "--count", "2", "--max-steps", "300"};
+  REQUIRE(jamode_cli(plus(small_run("compress", cj_failed), cap)).code == 0);
+  REQUIRE(jamode_cli(plus(small_run("shear", plain_failed), cap)).code == 0);
+  const Run rf =
+      jamode_cli(plus(small_run("shear", fast_failed), plus(cap, {"--phi-J-from", cj_failed})));
+  INFO(rf.err);
+  REQUIRE(rf.code == 0);
+  CHECK_THAT(rf.out, Contains("the failed compression of 2"));
+  const auto plain_records = records_of(plain_failed), fast_records = records_of(fast_failed);
+  REQUIRE(plain_records.size() == 2);
+  for (const auto& [id, x] : plain_records) {
+    INFO("packing " << id);
+    const PackingRecord& y = fast_records.at(id);
+    REQUIRE(x.status == "failed");
+    CHECK(y.status == "failed");
+    CHECK(y.labels.at("reason") == x.labels.at("reason"));
+    CHECK_THAT(y.labels.at("reason"), Contains("compression to phi_J: step_cap"));
+    PackingRecord px, py;
+    px.packing = x.packing;
+    py.packing = y.packing;
+    CHECK(record_to_bytes(px) == record_to_bytes(py));
+  }
+
+  // The file must be a compress run of the same compression.
+  const std::string out = test::temp_path("cli_phi_j_from_bad.h5");
+  struct Case {
+    std::vector<std::string> args;
+    const char* names;
+  };
+  const std::vector<Case> cases = {
+      {plus(small_run("shear", out), {"--phi-max", "0.9", "--phi-J-from", cj}),
+       "its compression differs from this run's (phi_max"},
+      {plus(small_run("shear", out), {"--mu", "0.3", "--phi-J-from", cj}), "mu"},
+      {plus(small_run("shear", out), {"--phi-J-from", plain}), "not a compress run"},
+      {plus(small_run("shear", out), {"--phi-t", "0.7", "--phi-J-from", cj}), "--phi-t-offset"},
+      {plus(small_run("compress", out), {"--phi-J-from", cj}), "--phi-J-from is for"},
+  };
+  for (const Case& c : cases) {
+    const Run bad = jamode_cli(c.args);
+    INFO(bad.err);
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.err, Contains(c.names));
+    CHECK_FALSE(exists(out));
+  }
 }
 
 TEST_CASE("shear's default target is 0.002 below each seed's own phi_J - --phi-t makes it absolute",

@@ -256,3 +256,63 @@ TEST_CASE("shear resumed from a checkpoint in each stage ends as the run never s
     check_resumed_shear(s, test::relaxer_for("fire"), {"shear", "to_phi_t"});
   }
 }
+
+TEST_CASE("shear by offset from a known compression phi_J: the same packing without the run to phi_J",
+          "[protocols][checkpoint]") {
+  const std::vector<std::pair<std::string, std::uint64_t>> runs = {{"erk-bdf", 3}, {"fire", 5}};
+  for (const auto& [backend, seed] : runs) {
+    {
+      INFO(backend << ", seed " << seed);
+      const Relaxer relaxer = test::relaxer_for(backend);
+      ShearOptions s;
+      s.dgamma = 1e-3;
+      s.compression = test::small_compression(seed, 0.3);
+      s.phi_t_offset = 0.005;
+      const ProtocolResult whole = shear_jam(s, relaxer, JammingOptions{});
+      const ProtocolResult cj = compression_jam(s.compression, relaxer, JammingOptions{});
+      REQUIRE(cj.status == ProtocolStatus::jammed_certified);
+      // The shear run's own compression is the compress run.
+      REQUIRE(same_bits(whole.phi_J_compression, cj.phi_J));
+      ShearOptions known = s;
+      known.phi_J_known = cj.phi_J;
+      Recorder rec;
+      const ProtocolResult fast = shear_jam(known, relaxer, JammingOptions{}, &rec);
+      CHECK(fast.status == whole.status);
+      CHECK(fast.reason == whole.reason);
+      CHECK(same_bits(fast.phi_t, whole.phi_t));
+      CHECK(same_bits(fast.phi_J, whole.phi_J));
+      CHECK(same_bits(fast.gamma_J, whole.gamma_J));
+      CHECK(same_bits(fast.phi_J_compression, whole.phi_J_compression));
+      CHECK(same_bits(fast.energy_per_disk, whole.energy_per_disk));
+      CHECK(fast.certification.certified == whole.certification.certified);
+      PackingRecord ra, rb;
+      ra.packing = fast.packing;
+      rb.packing = whole.packing;
+      CHECK(record_to_bytes(ra) == record_to_bytes(rb));
+      // It skipped the part of the compression past phi_t.
+      CHECK(fast.counts.minimizations < whole.counts.minimizations);
+      CHECK(fast.stats.rhs_evals < whole.stats.rhs_evals);
+      // Resumed from a checkpoint in the shortened compression: the same again.
+      const auto stages = by_stage(rec.saved);
+      REQUIRE(stages.count("to_phi_J"));
+      const std::size_t k = stages.at("to_phi_J")[stages.at("to_phi_J").size() / 2];
+      Recorder again(rec.saved[k]);
+      check_same_result(fast, shear_jam(known, relaxer, JammingOptions{}, &again));
+    }
+  }
+  SECTION("a phi_J the run does not reach before jamming is refused as not this run's") {
+    ShearOptions s;
+    s.dgamma = 1e-3;
+    s.compression = test::small_compression(3, 0.3);
+    s.phi_t_offset = 0.005;
+    s.phi_J_known = 0.99;  // phi_t 0.985: the run jams long before passing it
+    const ProtocolResult r = shear_jam(s, test::relaxer_for("fire"), JammingOptions{});
+    CHECK(r.status == ProtocolStatus::failed);
+    CHECK_THAT(r.reason, Catch::Matchers::Contains("is not this run's"));
+    ShearOptions absolute;
+    absolute.compression = s.compression;
+    absolute.phi_t = 0.8;
+    absolute.phi_J_known = 0.83;
+    CHECK_THROWS_AS(shear_jam(absolute, test::relaxer_for("fire"), JammingOptions{}), ConfigError);
+  }
+}

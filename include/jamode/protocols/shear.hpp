@@ -30,6 +30,13 @@ struct ShearOptions {
   double phi_t_offset = nan;  ///< phi_t = (the seed's CJ phi_J) - phi_t_offset
   double dgamma = 1e-4;       ///< initial strain step
   double gamma_max = 1.0;     ///< unjammed at this strain: status unjammed
+  /// With phi_t_offset: the seed's compression phi_J when it is already known
+  /// (a compress run of the same seed and options). The compression to phi_J
+  /// then stops at its first accepted state past phi_J - phi_t_offset instead
+  /// of going on to phi_J: the same trajectory up to there, so the same shear
+  /// packing, without the run's most expensive part (the halvings near phi_J,
+  /// and a creep if there is one). NaN: not known.
+  double phi_J_known = nan;
   /// Exactly one of phi_t and phi_t_offset must be set.
   void validate() const;
 };
