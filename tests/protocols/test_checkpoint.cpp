@@ -43,8 +43,9 @@ class Recorder : public Checkpointer {
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-/// Everything a record keeps of a result, but its wall time.
-void check_same_result(const ProtocolResult& a, const ProtocolResult& b) {
+/// What a record keeps of a result's outcome: status, the packing fractions
+/// and strains, U/N, the certification and the packing to the bit.
+void check_same_outcome(const ProtocolResult& a, const ProtocolResult& b) {
   CHECK(a.protocol == b.protocol);
   CHECK(a.status == b.status);
   CHECK(a.reason == b.reason);
@@ -53,6 +54,19 @@ void check_same_result(const ProtocolResult& a, const ProtocolResult& b) {
   CHECK(same_bits(a.phi_t, b.phi_t));
   CHECK(same_bits(a.phi_J_compression, b.phi_J_compression));
   CHECK(same_bits(a.energy_per_disk, b.energy_per_disk));
+  CHECK(a.certification.certified == b.certification.certified);
+  CHECK(same_bits(a.certification.energy_per_disk, b.certification.energy_per_disk));
+  // The packing, through the record bytes (every double to the bit).
+  PackingRecord ra, rb;
+  ra.packing = a.packing;
+  rb.packing = b.packing;
+  CHECK(record_to_bytes(ra) == record_to_bytes(rb));
+}
+
+/// Everything a record keeps of a result, but its wall time: the outcome and
+/// what the run cost.
+void check_same_result(const ProtocolResult& a, const ProtocolResult& b) {
+  check_same_outcome(a, b);
   CHECK(a.counts.minimizations == b.counts.minimizations);
   CHECK(a.counts.halvings == b.counts.halvings);
   CHECK(a.counts.accepted_steps == b.counts.accepted_steps);
@@ -66,13 +80,6 @@ void check_same_result(const ProtocolResult& a, const ProtocolResult& b) {
   CHECK(a.stats.events.creation == b.stats.events.creation);
   CHECK(a.stats.events.breakage == b.stats.events.breakage);
   CHECK(a.stats.events.stick_to_slip == b.stats.events.stick_to_slip);
-  CHECK(a.certification.certified == b.certification.certified);
-  CHECK(same_bits(a.certification.energy_per_disk, b.certification.energy_per_disk));
-  // The packing, through the record bytes (every double to the bit).
-  PackingRecord ra, rb;
-  ra.packing = a.packing;
-  rb.packing = b.packing;
-  CHECK(record_to_bytes(ra) == record_to_bytes(rb));
 }
 
 /// The saved checkpoints' stages, in order, each with its indices.
@@ -277,18 +284,7 @@ TEST_CASE("shear by offset from a known compression phi_J: the same packing with
       known.phi_J_known = cj.phi_J;
       Recorder rec;
       const ProtocolResult fast = shear_jam(known, relaxer, JammingOptions{}, &rec);
-      CHECK(fast.status == whole.status);
-      CHECK(fast.reason == whole.reason);
-      CHECK(same_bits(fast.phi_t, whole.phi_t));
-      CHECK(same_bits(fast.phi_J, whole.phi_J));
-      CHECK(same_bits(fast.gamma_J, whole.gamma_J));
-      CHECK(same_bits(fast.phi_J_compression, whole.phi_J_compression));
-      CHECK(same_bits(fast.energy_per_disk, whole.energy_per_disk));
-      CHECK(fast.certification.certified == whole.certification.certified);
-      PackingRecord ra, rb;
-      ra.packing = fast.packing;
-      rb.packing = whole.packing;
-      CHECK(record_to_bytes(ra) == record_to_bytes(rb));
+      check_same_outcome(fast, whole);
       // It skipped the part of the compression past phi_t.
       CHECK(fast.counts.minimizations < whole.counts.minimizations);
       CHECK(fast.stats.rhs_evals < whole.stats.rhs_evals);
