@@ -768,8 +768,11 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
       };
       for (const PackingRecord& r : inputs)
         if (r.protocol == "compress" &&
-            (((r.status == "jammed_certified" || r.status == "jammed_uncertified") &&
-              r.scalars.count("phi_J")) ||
+            // A false jam is jammed by the rule: its phi_J is the bisection's,
+            // the one the shear run's own compression stops at.
+            (((r.status == "jammed_certified" || r.status == "jammed_uncertified" ||
+               r.status == "false_jam") &&
+              r.scalars.count("phi_J") && std::isfinite(r.scalars.at("phi_J"))) ||
              same_failure(r)))
           cj_by_seed[r.seed] = &r;
     }
