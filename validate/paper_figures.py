@@ -68,7 +68,10 @@ The runs: CJ is `jamode --protocol compress --quiet --N N --mu MU --count M
 --jobs J --out cj<N>_mu<MU>_strict.h5` (validate/false_jamming.py's command
 and file name: a file made by either script serves both); SJ is
 `jamode --protocol shear --phi-t-offset D` (the seed's own CJ phi_J minus D,
-SPEC 6.2; the paper's Fig. 3 protocol) into sj<N>_mu<MU>_off<D>.h5; A is
+SPEC 6.2; the paper's Fig. 3 protocol) into sj<N>_mu<MU>_off<D>.h5, with
+`--phi-J-from cj<N>_mu<MU>_strict.h5` when that file exists (each seed's
+phi_J from it: the same packings without the SJ run's own compression past
+phi_J - D, and a failed compression's record at once); A is
 `jamode --protocol A --input sj...` and B `jamode --protocol B --input cj...
 --delta-gamma 1e-10` (100x SPEC's 1e-12 unjamming increment, as every
 committed B result: the same loop with 100x fewer minimizations). SPEC's
