@@ -36,8 +36,8 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from jamode_plot import InputError, make_output_dir, new_figure, plt, run_main, save_figure  # noqa: E402,F401
-from paper_figures import JAMMED, jamode_json, run_jamode  # noqa: E402
+from jamode_plot import InputError, make_output_dir, plt, run_main, save_figure  # noqa: E402
+from paper_figures import JAMMED, jamode_json, run_jamode, write_csv  # noqa: E402
 
 RULES = ("spec", "regrow")
 FIELDS = ("status", "phi", "z", "minimizations", "bisection_halvings", "solver_rhs_evals",
@@ -243,20 +243,10 @@ def main():
         rows += rows_of(args.jamode, paths, rule, seeds, args.work_dir)
     by_seed = pair_up(rows)
     name = f"step_rule_N{args.N}_mu{mu_text(args.mu)}"
-    save_figure_rows = [r for seed in sorted(by_seed) for r in by_seed[seed].values()]
-    write_csv_rows(os.path.join(args.out_dir, name + ".csv"), save_figure_rows)
+    write_csv(os.path.join(args.out_dir, name + ".csv"),
+              [r for seed in sorted(by_seed) for r in by_seed[seed].values()])
     write_table(os.path.join(args.out_dir, name + ".md"), args, by_seed)
     plot(args.out_dir, name, by_seed)
-
-
-def write_csv_rows(path, rows):
-    import csv
-    columns = ["seed", "rule"] + list(FIELDS) + ["same_phi_J", "reason"]
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    print("wrote", path)
 
 
 if __name__ == "__main__":
