@@ -1320,7 +1320,8 @@ def paper_table(sc, scale_name, f2, f3, f4fits, f5, ab, ns, carried=()):
         r = by.get((mu, "z"))
         row("2", f"(SJ - CJ)/CJ at mu = {mu_text(mu)}", "< 0.5% (SJ phi slightly lower)",
             "N = 128", "; ".join(parts) or "n/a",
-            f"CJ n = {r['cj_n']}, SJ n = {r['sj_n']} (pooled over D = {r['sj_offsets']})"
+            f"CJ n = {r['cj_n']}, SJ n = {r['sj_n']}"
+            + (f" (pooled over D = {r['sj_offsets']})" if r["sj_offsets"] else "")
             if r else "n/a")
     series = {}
     for r in f3:  # panels (a) and (b) share the (N, mu) of both

@@ -8,7 +8,7 @@ Usage:
 
 Figures written into OUT_DIR (each PNG with a CSV of the plotted numbers):
   sigma_hat_xy_group<G>.png  P(Sigma_hat_xy) of group G (one (protocol, N, mu,
-                             phi_t) of analyze's groups table): the histogram
+                             phi_t, method) of analyze's groups table): the histogram
                              as a probability density, with the maximum-
                              likelihood Gaussian (dashed) and Weibull (solid)
                              fits. The Weibull is fitted to the positive values

@@ -1,8 +1,11 @@
 // jamode analyze FILE...: ensemble statistics of protocol runs (SPEC 7, 8).
 //
-// Packings are grouped by (protocol, N, mu, phi_t): the protocol and the
-// record's N and mu, and for shear the target phi_t (the file's --phi-t, or
-// "phi_J-D" for a --phi-t-offset D run, whose targets differ per seed). Per
+// Packings are grouped by (protocol, N, mu, phi_t, method): the protocol and
+// the record's N and mu, for shear the target phi_t (the file's --phi-t, or
+// "phi_J-D" for a --phi-t-offset D run, whose targets differ per seed), and
+// how the file's packings were made (its integrator and every run parameter
+// off the default: "fire", "erk-bdf stop=paper"), so that files of two
+// methods are never pooled. Per
 // group: packings by status; over the jammed ones (--status, by default
 // jammed_certified and jammed_uncertified) mean, sd and standard error of
 // phi_J, gamma_J, z, P and Sigma_hat_xy; a histogram of Sigma_hat_xy with its
@@ -61,10 +64,11 @@ struct GroupKey {
   double mu = 0;
   Target target = Target::none;
   double phi_t = 0;  ///< the target, or the offset below phi_J
+  std::string method;  ///< method_of the file
 
   bool operator<(const GroupKey& o) const {
-    return std::tie(protocol, n_disks, mu, target, phi_t) <
-           std::tie(o.protocol, o.n_disks, o.mu, o.target, o.phi_t);
+    return std::tie(protocol, n_disks, mu, target, phi_t, method) <
+           std::tie(o.protocol, o.n_disks, o.mu, o.target, o.phi_t, o.method);
   }
   std::string phi_t_label() const {
     if (target == Target::absolute) return short_number(phi_t);
@@ -86,10 +90,38 @@ double scalar_or(const PackingRecord& r, const std::string& name, double fallbac
   return it != r.scalars.end() ? it->second : fallback;
 }
 
+/// How a file's packings were made, beyond the group's protocol, N, mu and
+/// target: its integrator, then each run parameter whose value is not that
+/// of `jamode --protocol P` with no other option ("fire", "erk-bdf
+/// stop=paper", "fire step_rule=regrow"). A key the file lacks (a file made
+/// before the option existed) counts as the default; "-" for a file that
+/// records no integrator.
+std::string method_of(const FileHeader& header) {
+  const std::map<std::string, std::string>& p = header.parameters;
+  auto integrator = p.find("integrator");
+  if (integrator == p.end()) return "-";
+  auto protocol = p.find("protocol");
+  const std::map<std::string, std::string> defaults =
+      default_run_parameters(protocol == p.end() ? std::string() : protocol->second);
+  // The group's own keys, and A's and B's source file (A on two offsets'
+  // files is one method).
+  static const std::set<std::string> not_method = {"protocol", "integrator", "N",    "mu",
+                                                   "phi_t",    "phi_t_offset", "input"};
+  std::string label = integrator->second;
+  for (const auto& [key, value] : p) {
+    if (not_method.count(key)) continue;
+    auto d = defaults.find(key);
+    if (d != defaults.end() && d->second == value) continue;
+    label += " " + key + "=" + value;
+  }
+  return label;
+}
+
 GroupKey key_of(const PackingRecord& r, const InputFile& file) {
   const FileHeader& header = file.header;
   GroupKey k;
   k.protocol = r.protocol;
+  k.method = method_of(header);
   k.n_disks = r.packing.size();
   k.mu = r.packing.mu;
   auto offset = header.parameters.find("phi_t_offset");
@@ -161,8 +193,9 @@ Samples collect(const Group& g) {
 // ---- tables --------------------------------------------------------------------
 
 struct Tables {
-  Table groups{"groups", "Groups (protocol, N, mu, phi_t)",
-               {"group", "protocol", "N", "mu", "phi_t", "packings", "included", "files"}};
+  Table groups{"groups", "Groups (protocol, N, mu, phi_t, method)",
+               {"group", "protocol", "N", "mu", "phi_t", "method", "packings", "included",
+                "files"}};
   Table statuses{"status_counts", "Packings by status", {"group", "status", "count"}};
   Table quantities{"quantities", "Included (jammed) packings: mean, sd, standard error",
                    {"group", "quantity", "n", "mean", "sd", "se", "min", "max"}};
@@ -177,7 +210,8 @@ struct Tables {
   Table mobility_histogram{"mobility_histogram", "Mobility of sticking contacts: log-binned histogram",
                            {"group", "bin_lo", "bin_hi", "count", "density"}};
   Table gamma_vs_phi_t{"gamma_J_vs_phi_t", "Shear groups: <gamma_J> against phi_t",
-                       {"group", "N", "mu", "phi_t", "mean_phi_t", "n", "mean_gamma_J", "sd", "se"}};
+                       {"group", "N", "mu", "phi_t", "method", "mean_phi_t", "n", "mean_gamma_J",
+                        "sd", "se"}};
 
   std::vector<Table> all() const {
     return {groups, statuses, quantities, fits, sigma_histogram, mobility, mobility_histogram,
@@ -273,6 +307,10 @@ void add_notes(Tables& t, const AnalyzeArgs& a) {
   t.groups.notes.push_back(
       "phi_t: the shear target (phi_J-D: --phi-t-offset D below each seed's own compression "
       "phi_J); - for the other protocols");
+  t.groups.notes.push_back(
+      "method: the files' integrator and each run parameter off the default of jamode "
+      "--protocol P (a key a file lacks counts as the default); files of two methods are not "
+      "pooled");
   t.quantities.notes.push_back("over the packings with status " + joined(a.statuses, " or ") +
                                " (--status); 'included' in the groups table");
   t.quantities.notes.push_back(
@@ -326,7 +364,8 @@ void run_analyze(const AnalyzeArgs& a, std::ostream& out) {
     long long packings = 0;
     for (const auto& [status, count] : g.by_status) packings += count;
     t.groups.add({integer_cell(index), text_cell(key.protocol), integer_cell(static_cast<long long>(key.n_disks)),
-                  number_cell(key.mu), text_cell(key.phi_t_label()), integer_cell(packings),
+                  number_cell(key.mu), text_cell(key.phi_t_label()), text_cell(key.method),
+                  integer_cell(packings),
                   integer_cell(static_cast<long long>(g.included.size())),
                   text_cell(joined(std::vector<std::string>(g.files.begin(), g.files.end()), " "))});
     for (const auto& [status, count] : g.by_status)
@@ -343,7 +382,7 @@ void run_analyze(const AnalyzeArgs& a, std::ostream& out) {
       const SampleSummary gj = summarize(s.gamma_J);
       t.gamma_vs_phi_t.add({integer_cell(index), integer_cell(static_cast<long long>(key.n_disks)),
                             number_cell(key.mu), text_cell(key.phi_t_label()),
-                            number_cell(summarize(s.phi_t).mean), integer_cell(static_cast<long long>(gj.n)),
+                            text_cell(key.method), number_cell(summarize(s.phi_t).mean), integer_cell(static_cast<long long>(gj.n)),
                             number_cell(gj.mean), number_cell(gj.sd), number_cell(gj.se)});
     }
   }
@@ -367,7 +406,7 @@ void add_analyze_command(CLI::App& app, Context& ctx) {
   auto a = std::make_shared<AnalyzeArgs>();
   auto* cmd = app.add_subcommand(
       "analyze",
-      "Ensemble statistics of protocol runs, grouped by (protocol, N, mu, phi_t): packings by "
+      "Ensemble statistics of protocol runs, grouped by (protocol, N, mu, phi_t, method): packings by "
       "status; mean, sd and standard error of phi_J, gamma_J, z, P, Sigma_hat_xy over the jammed "
       "ones; Sigma_hat_xy histogram with Gaussian and Weibull fits; mobility on log bins; "
       "<gamma_J> against phi_t.");

@@ -732,7 +732,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
                        "-jammed packing (protocol " + wanted +
                        ", status jammed_certified or jammed_uncertified) among its " + std::to_string(all.size()) +
                        " packings; protocol " + a.protocol + " starts from those");
-    if (skipped)
+    if (skipped && !a.quiet)
       ctx.out << "protocol " << a.protocol << ": " << inputs.size() << " " << wanted
               << "-jammed packings of " << a.input << ", " << skipped
               << " others skipped (not protocol " << wanted << ", jammed)\n";
@@ -781,7 +781,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
       auto it = cj_by_seed.find(seed);
       tasks.push_back(Task{seed_id(seed), seed, it == cj_by_seed.end() ? nullptr : it->second});
     }
-    if (!a.phi_J_from.empty())
+    if (!a.phi_J_from.empty() && !a.quiet)
       ctx.out << "--phi-J-from " << a.phi_J_from << ": the phi_J of "
               << std::count_if(tasks.begin(), tasks.end(),
                                [](const Task& t) { return t.source && t.source->status != "failed"; })
@@ -826,7 +826,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
   std::vector<Task> todo;
   for (const Task& t : tasks)
     if (!done_ids.count(t.id)) todo.push_back(t);
-  if (todo.size() < tasks.size())
+  if (todo.size() < tasks.size() && !a.quiet)
     ctx.out << a.out << ": resuming, " << tasks.size() - todo.size() << " of " << tasks.size()
             << " packings already done\n";
   if (checkpoints) clean_checkpoint_dir(a.out, done_ids);
@@ -907,6 +907,18 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
 }
 
 }  // namespace
+
+std::map<std::string, std::string> default_run_parameters(const std::string& protocol) {
+  ProtocolArgs a;
+  a.protocol = protocol;
+  if (protocol == "A" || protocol == "B") a.input = "-";
+  try {
+    validate(a);
+  } catch (const ConfigError&) {
+    return {};  // not a protocol of this version
+  }
+  return run_parameters(a);
+}
 
 void add_switch_options(CLI::App& app, HybridOptions& hybrid, const std::string& g) {
   app.add_option("--switch-window", hybrid.window,

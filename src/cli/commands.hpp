@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <map>
 #include <ostream>
 #include <string>
 
@@ -32,6 +33,9 @@ void add_compare_command(CLI::App& app, Context& context);
 void add_nullspace_command(CLI::App& app, Context& context);
 /// The main job: --protocol and its options on the top-level app.
 void add_protocol_options(CLI::App& app, Context& context);
+/// The run parameters (the keys of a protocol file's header) of `jamode
+/// --protocol P` with no other option; empty for an unknown protocol.
+std::map<std::string, std::string> default_run_parameters(const std::string& protocol);
 /// erk-bdf's switch-rule options (--switch-window ... --return-window) in group `g`.
 void add_switch_options(CLI::App& app, HybridOptions& hybrid, const std::string& g);
 

@@ -336,3 +336,47 @@ TEST_CASE("compare falls back to seeds - and files that do not pair exit 2", "[c
   CHECK(none.out.empty());
   CHECK(jamode_cli({"compare", a, b, "--resolution", "1"}).code == 2);
 }
+
+TEST_CASE("analyze keeps files of two methods apart - named by integrator and the parameters off the default",
+          "[cli][analyze]") {
+  // Real runs: the method names exactly what was set on the command line
+  // (parameters in the order of their names).
+  const std::string erk = test::temp_path("an_m_default.h5"), fire = test::temp_path("an_m_fire.h5");
+  for (const auto& [out, integrator] : {std::pair{erk, "erk-bdf"}, std::pair{fire, "fire"}}) {
+    std::filesystem::remove(out);
+    const Run r = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                              "--seed", "2", "--quiet", "--integrator", integrator, "--out", out});
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+  }
+  // Hand-made headers: a file lacking keys (older than the options) reads as
+  // the defaults; a set key is named; equal methods pool.
+  const std::string bare = test::temp_path("an_m_bare.h5"), bare2 = test::temp_path("an_m_bare2.h5"),
+                    regrow = test::temp_path("an_m_regrow.h5"), paper = test::temp_path("an_m_paper.h5");
+  auto one = [](std::uint64_t seed) {
+    PackingRecord r = record("compress", "jammed_certified", seed, 16, 0.1);
+    r.scalars["phi_J"] = 0.8;
+    return std::vector<PackingRecord>{r};
+  };
+  write_file(bare, {{"protocol", "compress"}, {"integrator", "fire"}}, one(1));
+  write_file(bare2, {{"protocol", "compress"}, {"integrator", "fire"}, {"mu", "0.1"}}, one(2));
+  write_file(regrow, {{"protocol", "compress"}, {"integrator", "fire"}, {"step_rule", "regrow"}},
+             one(3));
+  write_file(paper, {{"protocol", "compress"}, {"integrator", "erk-bdf"}, {"stop", "paper"}}, one(4));
+
+  const std::string dir = fresh_dir("an_m_csv");
+  const Run r = jamode_cli({"analyze", erk, fire, bare, bare2, regrow, paper, "--csv", dir});
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  std::map<std::string, std::string> packings_by_method;
+  for (const auto& row : read_csv(dir + "/groups.csv")) {
+    CHECK(row.at("protocol") == "compress");
+    packings_by_method[row.at("method")] = row.at("packings");
+  }
+  CHECK(packings_by_method == std::map<std::string, std::string>{
+                                  {"erk-bdf dphi=0.001 phi0=0.5", "1"},
+                                  {"fire dphi=0.001 phi0=0.5", "1"},
+                                  {"fire", "2"},
+                                  {"fire step_rule=regrow", "1"},
+                                  {"erk-bdf stop=paper", "1"}});
+}

@@ -391,6 +391,11 @@ TEST_CASE("a rerun resumes - and a killed run keeps its finished packings", "[cl
                                 "--count", "6", "--seed", "2", "--out", out});
   CHECK(again.code == 0);
   CHECK_THAT(again.out, Contains("resuming, 6 of 6"));
+  // --quiet prints nothing but errors, the resume line included.
+  const Run hushed = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "1e-3",
+                                 "--count", "6", "--seed", "2", "--out", out, "--quiet"});
+  CHECK(hushed.code == 0);
+  CHECK(hushed.out.empty());
   // Other parameters are refused, naming the one that differs.
   const Run other = jamode_cli({"--protocol", "compress", "--phi0", "0.5", "--dphi", "2e-3",
                                 "--count", "6", "--seed", "2", "--out", out});
@@ -409,7 +414,9 @@ TEST_CASE("shear with phi_J from a compress file (--phi-J-from): the plain run's
   const std::vector<std::string> sj = {"--seed", "2", "--count", "3", "--phi-t-offset", "0.005",
                                        "--gamma-max", "0.05"};
   REQUIRE(jamode_cli(plus(small_run("shear", plain), sj)).code == 0);
-  const Run r = jamode_cli(plus(small_run("shear", fast), plus(sj, {"--phi-J-from", cj})));
+  std::vector<std::string> loud = small_run("shear", fast);
+  loud.pop_back();  // not --quiet: the line on what the file gives
+  const Run r = jamode_cli(plus(loud, plus(sj, {"--phi-J-from", cj})));
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("the phi_J of 2 of 3 seeds"));
@@ -451,8 +458,9 @@ TEST_CASE("shear with phi_J from a compress file (--phi-J-from): the plain run's
   const std::vector<std::string> cap = {"--seed", "2", "--count", "2", "--max-steps", "300"};
   REQUIRE(jamode_cli(plus(small_run("compress", cj_failed), cap)).code == 0);
   REQUIRE(jamode_cli(plus(small_run("shear", plain_failed), cap)).code == 0);
-  const Run rf =
-      jamode_cli(plus(small_run("shear", fast_failed), plus(cap, {"--phi-J-from", cj_failed})));
+  std::vector<std::string> loud_failed = small_run("shear", fast_failed);
+  loud_failed.pop_back();  // not --quiet
+  const Run rf = jamode_cli(plus(loud_failed, plus(cap, {"--phi-J-from", cj_failed})));
   INFO(rf.err);
   REQUIRE(rf.code == 0);
   CHECK_THAT(rf.out, Contains("the failed compression of 2"));
