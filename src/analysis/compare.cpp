@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <string>
 #include <utility>
 
 #include "jamode/analysis/measurements.hpp"
@@ -35,14 +36,24 @@ Packing resolved(const Packing& p, const ModelParams& model, double min_fn) {
   return q;
 }
 
+void check_resolution(double resolution, const char* who) {
+  if (!(resolution >= 0.0 && resolution < 1.0))
+    throw ConfigError(std::string(who) + ": resolution must lie in [0, 1)");
+}
+
 }  // namespace
+
+Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution) {
+  check_resolution(resolution, "resolved_contacts");
+  if (resolution == 0.0) return p;
+  return resolved(p, model, resolution * measure(p, model).mean_normal_force);
+}
 
 PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
                                    const ModelParams& model, double resolution) {
   if (a_in.size() != b_in.size() || a_in.diameters != b_in.diameters)
     throw ConfigError("compare_packings: the packings do not hold the same disks");
-  if (!(resolution >= 0.0 && resolution < 1.0))
-    throw ConfigError("compare_packings: resolution must lie in [0, 1)");
+  check_resolution(resolution, "compare_packings");
   // Stress comes from the packings as given; networks and rattlers from the
   // contacts above the resolution (the packings themselves at resolution 0).
   const Measurements ma_in = measure(a_in, model);

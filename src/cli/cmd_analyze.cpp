@@ -8,7 +8,8 @@
 // methods are never pooled. Per
 // group: packings by status; over the jammed ones (--status, by default
 // jammed_certified and jammed_uncertified) mean, sd and standard error of
-// phi_J, gamma_J, z, P and Sigma_hat_xy; a histogram of Sigma_hat_xy with its
+// phi_J, gamma_J, z, P and Sigma_hat_xy, and z_resolved (z over the contacts
+// above --resolution <f_n>, the network compare uses); a histogram of Sigma_hat_xy with its
 // Gaussian and Weibull (Sigma_hat_xy > 0 only) maximum-likelihood fits; the
 // mobility Kt|xi|/(mu f_n) of the load-bearing non-rattler contacts on log
 // bins, sliding contacts counted apart; and <gamma_J> against phi_t over the
@@ -27,9 +28,11 @@
 
 #include "commands.hpp"
 #include "ensemble_input.hpp"
+#include "jamode/analysis/compare.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/analysis/statistics.hpp"
 #include "jamode/core/error.hpp"
+#include "jamode/protocols/protocol.hpp"
 #include "jamode/system/force_field.hpp"
 #include "table.hpp"
 
@@ -44,6 +47,7 @@ struct AnalyzeArgs {
   std::vector<std::string> statuses = jammed_statuses();
   int bins = 10;
   int per_decade = 4;
+  double resolution = JammingOptions{}.network_resolution;  ///< of z_resolved
   std::string csv;
   bool json = false;
   bool overwrite = false;
@@ -93,9 +97,9 @@ double scalar_or(const PackingRecord& r, const std::string& name, double fallbac
 /// How a file's packings were made, beyond the group's protocol, N, mu and
 /// target: its integrator, then each run parameter whose value is not that
 /// of `jamode --protocol P` with no other option ("fire", "erk-bdf
-/// stop=paper", "fire step_rule=regrow"). A key the file lacks (a file made
-/// before the option existed) counts as the default; "-" for a file that
-/// records no integrator.
+/// stop=paper", "fire step_rule=regrow"), leaving out the keys only other
+/// backends read. A key the file lacks (a file made before the option
+/// existed) counts as the default; "-" for a file that records no integrator.
 std::string method_of(const FileHeader& header) {
   const std::map<std::string, std::string>& p = header.parameters;
   auto integrator = p.find("integrator");
@@ -107,9 +111,33 @@ std::string method_of(const FileHeader& header) {
   // files is one method).
   static const std::set<std::string> not_method = {"protocol", "integrator", "N",    "mu",
                                                    "phi_t",    "phi_t_offset", "input"};
+  // Keys of one family of backends: --dt, say, sets both fixed-step ones'
+  // steps, and only the one that runs reads its own.
+  static const std::set<std::string> sundials = {"arkode-erk", "arkode-dirk", "cvode-bdf",
+                                                 "erk-bdf"};
+  static const std::map<std::string, std::set<std::string>> read_by = {
+      {"verlet_dt", {"verlet"}},
+      {"euler_dt", {"euler"}},
+      {"drift", {"verlet", "euler"}},
+      {"mass", {"verlet", "fire"}},
+      {"atol", sundials},
+      {"rtol", sundials},
+      {"event_location", sundials},
+      {"table", {"arkode-erk", "erk-bdf"}},
+      {"implicit_table", {"arkode-dirk"}},
+      {"max_order", {"cvode-bdf", "erk-bdf"}},
+      {"newton_matrix", {"arkode-dirk", "cvode-bdf", "erk-bdf"}},
+      {"switch_window", {"erk-bdf"}},
+      {"switch_decay", {"erk-bdf"}},
+      {"stiff_window", {"erk-bdf"}},
+      {"stiff_fraction", {"erk-bdf"}},
+      {"return_window", {"erk-bdf"}},
+      {"return_events", {"erk-bdf"}}};
   std::string label = integrator->second;
   for (const auto& [key, value] : p) {
     if (not_method.count(key)) continue;
+    auto family = read_by.find(key);
+    if (family != read_by.end() && !family->second.count(integrator->second)) continue;
     auto d = defaults.find(key);
     if (d != defaults.end() && d->second == value) continue;
     label += " " + key + "=" + value;
@@ -150,7 +178,7 @@ struct Group {
 // ---- per-group samples ---------------------------------------------------------
 
 struct Samples {
-  std::vector<double> phi_J, gamma_J, z, pressure, sigma_hat_xy, phi_t;
+  std::vector<double> phi_J, gamma_J, z, z_resolved, pressure, sigma_hat_xy, phi_t;
   std::vector<double> sticking_mobility;  ///< load-bearing non-rattler contacts, not sliding
   std::size_t contacts = 0;               ///< load-bearing contacts among non-rattlers
   std::size_t sliding = 0;
@@ -160,7 +188,7 @@ void push_finite(std::vector<double>& v, double x) {
   if (std::isfinite(x)) v.push_back(x);
 }
 
-Samples collect(const Group& g) {
+Samples collect(const Group& g, double resolution) {
   Samples s;
   const ModelParams model;
   for (const PackingRecord* r : g.included) {
@@ -172,6 +200,10 @@ Samples collect(const Group& g) {
     push_finite(s.gamma_J, scalar_or(*r, "gamma_J", p.box.gamma));
     push_finite(s.phi_t, scalar_or(*r, "phi_t", nan));
     push_finite(s.z, m.z);
+    // z of the network the stopping rule resolves (compare's): a contact of
+    // rounding-size force, which two methods reach or miss by their errors,
+    // does not count, nor hold a disk out of the rattlers.
+    push_finite(s.z_resolved, measure(resolved_contacts(p, model, resolution), model).z);
     push_finite(s.pressure, m.pressure);
     push_finite(s.sigma_hat_xy, m.sigma_hat_xy);
     // The same contacts z counts: a sliding contact sits on the cone
@@ -316,6 +348,10 @@ void add_notes(Tables& t, const AnalyzeArgs& a) {
   t.quantities.notes.push_back(
       "phi_J, gamma_J: the protocol's values (a record without them: its phi, gamma); z, P, "
       "Sigma_hat_xy measured (SPEC 7; sd: 1/(n-1); se = sd/sqrt(n))");
+  t.quantities.notes.push_back(
+      "z_resolved: z over the contacts with f_n > " + short_number(a.resolution) +
+      " <f_n> (--resolution; the network compare and certification use), rattlers "
+      "removed again");
   t.fits.notes.push_back(
       "Gaussian over every included packing; Weibull over Sigma_hat_xy > 0 only ('excluded': "
       "values <= 0 left out); sd is the maximum-likelihood (1/n) one; se from the inverse "
@@ -334,6 +370,8 @@ void validate(const AnalyzeArgs& a) {
   if (a.bins < 1) throw ConfigError("--bins must be >= 1 (got " + std::to_string(a.bins) + ")");
   if (a.per_decade < 1)
     throw ConfigError("--per-decade must be >= 1 (got " + std::to_string(a.per_decade) + ")");
+  if (!(a.resolution >= 0.0 && a.resolution < 1.0))
+    throw ConfigError("--resolution must lie in [0, 1) (got " + short_number(a.resolution) + ")");
 }
 
 void run_analyze(const AnalyzeArgs& a, std::ostream& out) {
@@ -370,10 +408,11 @@ void run_analyze(const AnalyzeArgs& a, std::ostream& out) {
                   text_cell(joined(std::vector<std::string>(g.files.begin(), g.files.end()), " "))});
     for (const auto& [status, count] : g.by_status)
       t.statuses.add({integer_cell(index), text_cell(status), integer_cell(count)});
-    const Samples s = collect(g);
+    const Samples s = collect(g, a.resolution);
     add_quantity(t.quantities, index, "phi_J", s.phi_J);
     add_quantity(t.quantities, index, "gamma_J", s.gamma_J);
     add_quantity(t.quantities, index, "z", s.z);
+    add_quantity(t.quantities, index, "z_resolved", s.z_resolved);
     add_quantity(t.quantities, index, "P", s.pressure);
     add_quantity(t.quantities, index, "Sigma_hat_xy", s.sigma_hat_xy);
     add_sigma_hat_xy(t, index, s.sigma_hat_xy, a.bins);
@@ -407,7 +446,7 @@ void add_analyze_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand(
       "analyze",
       "Ensemble statistics of protocol runs, grouped by (protocol, N, mu, phi_t, method): packings by "
-      "status; mean, sd and standard error of phi_J, gamma_J, z, P, Sigma_hat_xy over the jammed "
+      "status; mean, sd and standard error of phi_J, gamma_J, z (and z_resolved, over the contacts compare resolves), P, Sigma_hat_xy over the jammed "
       "ones; Sigma_hat_xy histogram with Gaussian and Weibull fits; mobility on log bins; "
       "<gamma_J> against phi_t.");
   cmd->add_option("files", a->files, "jamode HDF5 files")->required();
@@ -422,6 +461,9 @@ void add_analyze_command(CLI::App& app, Context& ctx) {
       ->delimiter(',');
   cmd->add_option("--bins", a->bins, "bins of the Sigma_hat_xy histogram")->capture_default_str();
   cmd->add_option("--per-decade", a->per_decade, "log bins per decade of the mobility histogram")
+      ->capture_default_str();
+  cmd->add_option("--resolution", a->resolution,
+                  "z_resolved leaves out contacts with f_n <= this times <f_n> (as compare)")
       ->capture_default_str();
   cmd->add_option("--csv", a->csv, "write one CSV file per table into this directory");
   cmd->add_flag("--json", a->json, "print JSON for scripts");

@@ -76,3 +76,39 @@ TEST_CASE("a contact below the resolution is not compared - one above it is",
   CHECK_THROWS_AS(compare_packings(a, b, ModelParams{}, -1e-3), ConfigError);
   CHECK_THROWS_AS(compare_packings(a, b, ModelParams{}, 1.0), ConfigError);
 }
+
+TEST_CASE("resolved_contacts drops contacts of rounding-size force and measure then finds their disk a rattler",
+          "[analysis][compare]") {
+  // A 4 x 4 square lattice of unit disks, every contact overlapping by delta,
+  // except disk 5, shrunk so that its four contacts overlap by 1e-6 delta.
+  const double delta = 1e-3, a = 1.0 - delta;
+  Packing p;
+  p.box = Box{4 * a, 0.0};
+  p.mu = 0.1;
+  for (int i = 0; i < 16; ++i) {
+    p.positions.push_back(Vec2{(i % 4 + 0.5) * a, (i / 4 + 0.5) * a});
+    p.diameters.push_back(1.0);
+    p.angles.push_back(0.0);
+  }
+  p.diameters[5] = 1.0 - 2 * delta + 2e-6 * delta;
+  sync_contacts(p);
+  REQUIRE(p.contacts.size() == 32);
+  const Measurements all = measure(p);
+  CHECK(all.n_nonrattlers == 16);
+  CHECK(all.z == Approx(4.0).epsilon(1e-15));
+
+  // At 1e-4 <f_n> disk 5's contacts (about 1e-6 <f_n>) go; it is a rattler.
+  const Packing q = resolved_contacts(p, ModelParams{}, 1e-4);
+  CHECK(q.contacts.size() == 28);
+  for (const Contact& c : q.contacts) CHECK((c.i != 5 && c.j != 5));
+  const Measurements m = measure(q);
+  CHECK(m.n_nonrattlers == 15);
+  CHECK(m.rattler[5]);
+  CHECK(m.z == Approx(2.0 * 28 / 15).epsilon(1e-15));
+  // Resolution 0 is the packing itself; just below 1 the 28 full contacts
+  // (f_n = 8/7 <f_n>) stay.
+  CHECK(resolved_contacts(p, ModelParams{}, 0.0).contacts.size() == 32);
+  CHECK(resolved_contacts(p, ModelParams{}, 0.99).contacts.size() == 28);
+  CHECK_THROWS_AS(resolved_contacts(p, ModelParams{}, 1.0), ConfigError);
+  CHECK_THROWS_AS(resolved_contacts(p, ModelParams{}, -1e-9), ConfigError);
+}

@@ -363,9 +363,13 @@ TEST_CASE("analyze keeps files of two methods apart - named by integrator and th
   write_file(regrow, {{"protocol", "compress"}, {"integrator", "fire"}, {"step_rule", "regrow"}},
              one(3));
   write_file(paper, {{"protocol", "compress"}, {"integrator", "erk-bdf"}, {"stop", "paper"}}, one(4));
+  // --dt sets both fixed-step backends' steps; Euler's file names its own only.
+  const std::string euler = test::temp_path("an_m_euler.h5");
+  write_file(euler, {{"protocol", "compress"}, {"integrator", "euler"}, {"euler_dt", "0.01"},
+                     {"verlet_dt", "0.01"}, {"atol", "1e-08"}}, one(5));
 
   const std::string dir = fresh_dir("an_m_csv");
-  const Run r = jamode_cli({"analyze", erk, fire, bare, bare2, regrow, paper, "--csv", dir});
+  const Run r = jamode_cli({"analyze", erk, fire, bare, bare2, regrow, paper, euler, "--csv", dir});
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   std::map<std::string, std::string> packings_by_method;
@@ -378,5 +382,49 @@ TEST_CASE("analyze keeps files of two methods apart - named by integrator and th
                                   {"fire dphi=0.001 phi0=0.5", "1"},
                                   {"fire", "2"},
                                   {"fire step_rule=regrow", "1"},
-                                  {"erk-bdf stop=paper", "1"}});
+                                  {"erk-bdf stop=paper", "1"},
+                                  {"euler euler_dt=0.01", "1"}});
+}
+
+TEST_CASE("analyze's z_resolved counts the contacts above --resolution <f_n> - z counts every overlap",
+          "[cli][analyze]") {
+  // The lattice of resolved_contacts' test: disk 5 touches its four
+  // neighbours with about 1e-6 <f_n>.
+  const double delta = 1e-3, a = 1.0 - delta;
+  PackingRecord r;
+  r.id = "000001";
+  r.seed = 1;
+  r.protocol = "compress";
+  r.status = "jammed_certified";
+  r.packing.box = Box{4 * a, 0.0};
+  for (int i = 0; i < 16; ++i) {
+    r.packing.positions.push_back(Vec2{(i % 4 + 0.5) * a, (i / 4 + 0.5) * a});
+    r.packing.diameters.push_back(1.0);
+    r.packing.angles.push_back(0.0);
+  }
+  r.packing.diameters[5] = 1.0 - 2 * delta + 2e-6 * delta;
+  sync_contacts(r.packing);
+  const std::string file = test::temp_path("an_z_resolved.h5");
+  write_file(file, {{"protocol", "compress"}}, {r});
+  auto z_of = [&](const std::vector<std::string>& extra) {
+    const std::string dir = fresh_dir("an_z_resolved_csv");
+    std::vector<std::string> args = {"analyze", file, "--csv", dir};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Run run = jamode_cli(args);
+    INFO(run.out << run.err);
+    REQUIRE(run.code == 0);
+    std::map<std::string, double> z;
+    for (const auto& row : read_csv(dir + "/quantities.csv"))
+      if (row.at("quantity") == "z" || row.at("quantity") == "z_resolved")
+        z[row.at("quantity")] = number(row, "mean");
+    return z;
+  };
+  const auto by_default = z_of({});
+  CHECK_THAT(by_default.at("z"), WithinRel(4.0, 1e-15));
+  CHECK_THAT(by_default.at("z_resolved"), WithinRel(2.0 * 28 / 15, 1e-15));
+  const auto at_zero = z_of({"--resolution", "0"});
+  CHECK_THAT(at_zero.at("z_resolved"), WithinRel(4.0, 1e-15));
+  const auto fine = z_of({"--resolution", "1e-8"});  // below disk 5's contacts
+  CHECK_THAT(fine.at("z_resolved"), WithinRel(4.0, 1e-15));
+  CHECK(jamode_cli({"analyze", file, "--resolution", "1"}).code == 2);
 }

@@ -31,6 +31,13 @@ struct PackingComparison {
   double delta_sigma_hat_xy = 0;
 };
 
+/// `p` without the contacts whose normal force is at most resolution * <f_n>
+/// (<f_n> of `p` itself, over its load-bearing non-rattler contacts): the
+/// network a stopping rule can resolve, as compare_packings uses it. Its
+/// measure() gives z, N' and the rattlers of that network. Throws
+/// ConfigError unless 0 <= resolution < 1.
+Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution);
+
 /// Throws ConfigError if the packings do not hold the same disks.
 PackingComparison compare_packings(const Packing& a, const Packing& b,
                                    const ModelParams& model = {}, double resolution = 0.0);
