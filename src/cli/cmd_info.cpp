@@ -6,8 +6,10 @@
 
 #include "checkpoint_file.hpp"
 #include "commands.hpp"
+#include "jamode/analysis/compare.hpp"
 #include "jamode/analysis/measurements.hpp"
 #include "jamode/io/packing_file.hpp"
+#include "jamode/protocols/protocol.hpp"
 
 namespace jamode::cli {
 
@@ -40,6 +42,9 @@ std::vector<Field> measurement_fields(const PackingRecord& r, const Measurements
       {"N_c", static_cast<double>(m.n_contacts), true},
       {"N_c_total", static_cast<double>(m.n_contacts_total), true},
       {"z", m.z, false},
+      // z of the network compare and certification resolve (analyze's z_resolved).
+      {"z_resolved",
+       measure(resolved_contacts(p, ModelParams{}, JammingOptions{}.network_resolution)).z, false},
       {"pressure", m.pressure, false},
       {"sigma_xx", m.stress.xx, false},
       {"sigma_xy", m.stress.xy, false},

@@ -427,4 +427,11 @@ TEST_CASE("analyze's z_resolved counts the contacts above --resolution <f_n> - z
   const auto fine = z_of({"--resolution", "1e-8"});  // below disk 5's contacts
   CHECK_THAT(fine.at("z_resolved"), WithinRel(4.0, 1e-15));
   CHECK(jamode_cli({"analyze", file, "--resolution", "1"}).code == 2);
+  // jamode info shows the same, at the default resolution.
+  const Run info = jamode_cli({"info", file, "--json"});
+  REQUIRE(info.code == 0);
+  const std::string key = "\"z_resolved\": ";
+  const std::size_t at = info.out.find(key);
+  REQUIRE(at != std::string::npos);
+  CHECK_THAT(std::stod(info.out.substr(at + key.size())), WithinRel(2.0 * 28 / 15, 1e-15));
 }
