@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <sstream>
+#include <variant>
 #include <vector>
 
 #include "jamode/analysis/measurements.hpp"
@@ -127,6 +128,112 @@ BisectionResult<Packing> replay_to(BisectionResult<Packing> from, double phi_t, 
   return last;
 }
 
+
+using Window = std::deque<BisectionResult<Packing>>;
+/// Offers a checkpoint of a shear run in progress: (stage, run, limit, the
+/// statistics before the stage, those of the stage, the to_phi_J window).
+using Offer = std::function<void(const char*, const BisectionResult<Packing>&, double,
+                                 const SolverStats&, const SolverStats&, const Window*)>;
+
+/// Stage to_phi_J of a shear run by offset: the seed's own compression to
+/// phi_J from `from` (or from the checkpoint `resumed`, at this stage), or
+/// with options.phi_J_known only up to its first accepted state past
+/// phi_J_known - offset. Only accepted states within phi_t_offset of the
+/// current phi can be the last one at or below phi_t = phi_J - offset (phi_J
+/// is at least the current phi), so a short window of them is kept. Sets
+/// pre.phi_J_compression and pre.counts, and returns that last state; or a
+/// failed result (pre, with its status and reason) when the compression did
+/// not jam, jammed elsewhere than a known phi_J, or phi_t is not above phi0.
+std::variant<BisectionResult<Packing>, ProtocolResult> compress_to_phi_J(
+    BisectionResult<Packing> from, ProtocolCheckpoint* resumed, const ShearOptions& options,
+    const Relaxer& relaxer, const JammingOptions& jamming, ProtocolResult& pre,
+    const Offer& offer) {
+  const double offset = options.phi_t_offset;
+  Window window;
+  if (resumed)
+    window.assign(resumed->window.begin(), resumed->window.end());
+  else
+    window.push_back(from);
+  // A known phi_J: the run stops at its first accepted state past phi_t.
+  const bool known = !std::isnan(options.phi_J_known);
+  const double phi_t_known = options.phi_J_known - offset;
+  struct PassedPhiT {};
+  BisectionCounts counts_at_stop;
+  auto observer = [&](const BisectionResult<Packing>& run) {
+    window.push_back(run);
+    while (window.size() >= 2 && window[1].control <= run.control - offset) window.pop_front();
+    offer("to_phi_J", run, options.compression.phi_max, {}, pre.stats, &window);
+    if (known && run.control > phi_t_known) {
+      counts_at_stop = run.counts;
+      throw PassedPhiT{};
+    }
+  };
+  // The energies of the window's states are recomputed when resuming from one.
+  BisectionResult<Packing> cj;
+  bool passed = false;
+  try {
+    cj = resumed ? resume_compression(std::move(resumed->run), options.compression.dphi,
+                                      resumed->limit, relaxer, jamming, pre.stats, observer)
+                 : compress_with_bisection(from.state, from.energy_per_disk, from.step,
+                                           options.compression.dphi,
+                                           options.compression.phi_max, relaxer, jamming,
+                                           pre.stats, observer);
+  } catch (const PassedPhiT&) {
+    passed = true;
+  }
+  if (passed) {
+    pre.counts += counts_at_stop;
+    pre.phi_J_compression = options.phi_J_known;
+  } else {
+    pre.counts += cj.counts;
+  }
+  if (!passed && cj.stop == BisectionStop::jammed && known &&
+      packing_fraction(cj.state) != options.phi_J_known) {
+    std::ostringstream why;
+    why.precision(17);
+    why << "the known compression phi_J " << options.phi_J_known
+        << " is not this run's: it jammed at " << packing_fraction(cj.state)
+        << " (the file of phi_J values was made with other options)";
+    pre.status = ProtocolStatus::failed;
+    pre.reason = why.str();
+    pre.packing = std::move(cj.state);
+    pre.energy_per_disk = cj.energy_per_disk;
+    return std::move(pre);
+  }
+  if (!passed && cj.stop != BisectionStop::jammed) {
+    pre.status = ProtocolStatus::failed;
+    pre.packing = std::move(cj.state);
+    pre.energy_per_disk = cj.energy_per_disk;
+    pre.reason = "compression to phi_J: " + (cj.stop == BisectionStop::limit
+                                                  ? std::string("reached phi_max unjammed")
+                                                  : cj.reason);
+    return std::move(pre);
+  }
+  if (!passed) pre.phi_J_compression = packing_fraction(cj.state);
+  const double phi_t = pre.phi_J_compression - offset;
+  if (!(phi_t > options.compression.start.phi)) {
+    std::ostringstream why;
+    why << "phi_t = phi_J - phi_t_offset = " << phi_t << " is not above phi0 = "
+        << options.compression.start.phi;
+    pre.status = ProtocolStatus::failed;
+    pre.reason = why.str();
+    pre.packing = passed ? window.back().state : std::move(cj.state);
+    return std::move(pre);
+  }
+  while (window.size() >= 2 && window[1].control <= phi_t) window.pop_front();
+  // The next accepted state after the front, as far as the window knows; a
+  // gap before it (a window thinned in a checkpoint) may hide the real last
+  // state at or below phi_t, which is then made again.
+  // (Stopped past phi_t, the window holds the state that passed it.)
+  const std::int64_t next = window.size() >= 2 ? window[1].counts.accepted : cj.counts.accepted;
+  from = window.front().counts.accepted + 1 == next
+             ? std::move(window.front())
+             : replay_to(std::move(window.front()), phi_t, options.compression.phi_max,
+                         options.compression.dphi, relaxer, jamming);
+  from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
+  return from;
+}
+
 }  // namespace
 
 ProtocolResult shear_from(const Packing& start, double start_energy, const ShearOptions& options,
@@ -157,10 +264,9 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     throw ConfigError("shear: phi_J_known is for phi_t_offset runs");
 
   // Offers a checkpoint of the run in progress at `stage`.
-  using Window = std::deque<BisectionResult<Packing>>;
-  auto offer = [&](const char* stage, const BisectionResult<Packing>& run, double limit,
-                   const SolverStats& stats_before, const SolverStats& stats,
-                   const Window* window) {
+  const Offer offer = [&](const char* stage, const BisectionResult<Packing>& run, double limit,
+                          const SolverStats& stats_before, const SolverStats& stats,
+                          const Window* window) {
     if (!checkpoints || !checkpoints->due()) return;
     ProtocolCheckpoint c;
     c.protocol = "shear";
@@ -205,94 +311,14 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
     }
   }
 
+  // Stage to_phi_J (by offset): the seed's own phi_J, and the accepted state
+  // the compression to phi_t = phi_J - offset starts from.
   if (by_offset && (resumed_stage.empty() || resumed_stage == "to_phi_J")) {
-    // The seed's own compression phi_J. Only accepted states within
-    // phi_t_offset of the current phi can be the last one at or below
-    // phi_t = phi_J - offset (phi_J is at least the current phi), so a short
-    // window of them is kept.
-    const double offset = options.phi_t_offset;
-    Window window;
-    if (resumed)
-      window.assign(resumed->window.begin(), resumed->window.end());
-    else
-      window.push_back(from);
-    // A known phi_J: the run stops at its first accepted state past phi_t.
-    const bool known = !std::isnan(options.phi_J_known);
-    const double phi_t_known = options.phi_J_known - offset;
-    struct PassedPhiT {};
-    BisectionCounts counts_at_stop;
-    auto observer = [&](const BisectionResult<Packing>& run) {
-      window.push_back(run);
-      while (window.size() >= 2 && window[1].control <= run.control - offset) window.pop_front();
-      offer("to_phi_J", run, options.compression.phi_max, {}, pre.stats, &window);
-      if (known && run.control > phi_t_known) {
-        counts_at_stop = run.counts;
-        throw PassedPhiT{};
-      }
-    };
-    // The energies of the window's states are recomputed when resuming from one.
-    BisectionResult<Packing> cj;
-    bool passed = false;
-    try {
-      cj = resumed ? resume_compression(std::move(resumed->run), options.compression.dphi,
-                                        resumed->limit, relaxer, jamming, pre.stats, observer)
-                   : compress_with_bisection(from.state, from.energy_per_disk, from.step,
-                                             options.compression.dphi,
-                                             options.compression.phi_max, relaxer, jamming,
-                                             pre.stats, observer);
-    } catch (const PassedPhiT&) {
-      passed = true;
-    }
-    if (passed) {
-      pre.counts += counts_at_stop;
-      pre.phi_J_compression = options.phi_J_known;
-    } else {
-      pre.counts += cj.counts;
-    }
-    if (!passed && cj.stop == BisectionStop::jammed && known &&
-        packing_fraction(cj.state) != options.phi_J_known) {
-      std::ostringstream why;
-      why.precision(17);
-      why << "the known compression phi_J " << options.phi_J_known
-          << " is not this run's: it jammed at " << packing_fraction(cj.state)
-          << " (the file of phi_J values was made with other options)";
-      pre.status = ProtocolStatus::failed;
-      pre.reason = why.str();
-      pre.packing = std::move(cj.state);
-      pre.energy_per_disk = cj.energy_per_disk;
-      return finish(std::move(pre));
-    }
-    if (!passed && cj.stop != BisectionStop::jammed) {
-      pre.status = ProtocolStatus::failed;
-      pre.packing = std::move(cj.state);
-      pre.energy_per_disk = cj.energy_per_disk;
-      pre.reason = "compression to phi_J: " + (cj.stop == BisectionStop::limit
-                                                    ? std::string("reached phi_max unjammed")
-                                                    : cj.reason);
-      return finish(std::move(pre));
-    }
-    if (!passed) pre.phi_J_compression = packing_fraction(cj.state);
-    phi_t = pre.phi_J_compression - offset;
-    if (!(phi_t > options.compression.start.phi)) {
-      std::ostringstream why;
-      why << "phi_t = phi_J - phi_t_offset = " << phi_t << " is not above phi0 = "
-          << options.compression.start.phi;
-      pre.status = ProtocolStatus::failed;
-      pre.reason = why.str();
-      pre.packing = passed ? window.back().state : std::move(cj.state);
-      return finish(std::move(pre));
-    }
-    while (window.size() >= 2 && window[1].control <= phi_t) window.pop_front();
-    // The next accepted state after the front, as far as the window knows; a
-    // gap before it (a window thinned in a checkpoint) may hide the real last
-    // state at or below phi_t, which is then made again.
-    // (Stopped past phi_t, the window holds the state that passed it.)
-    const std::int64_t next = window.size() >= 2 ? window[1].counts.accepted : cj.counts.accepted;
-    from = window.front().counts.accepted + 1 == next
-               ? std::move(window.front())
-               : replay_to(std::move(window.front()), phi_t, options.compression.phi_max,
-                           options.compression.dphi, relaxer, jamming);
-    from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
+    auto stage = compress_to_phi_J(std::move(from), resumed ? &*resumed : nullptr, options,
+                                   relaxer, jamming, pre, offer);
+    if (auto* failed = std::get_if<ProtocolResult>(&stage)) return finish(std::move(*failed));
+    from = std::move(std::get<BisectionResult<Packing>>(stage));
+    phi_t = pre.phi_J_compression - options.phi_t_offset;
   }
   pre.phi_t = phi_t;
 
