@@ -17,6 +17,21 @@ void nudge_pair_together(Packing& p, int ulps) {
   sync_contacts(p);
 }
 
+Packing lattice_with_weak_disk() {
+  const double delta = 1e-3, a = 1.0 - delta;
+  Packing p;
+  p.box = Box{4 * a, 0.0};
+  p.mu = 0.1;
+  for (int i = 0; i < 16; ++i) {
+    p.positions.push_back(Vec2{(i % 4 + 0.5) * a, (i / 4 + 0.5) * a});
+    p.diameters.push_back(1.0);
+    p.angles.push_back(0.0);
+  }
+  p.diameters[5] = 1.0 - 2 * delta + 2e-6 * delta;
+  sync_contacts(p);
+  return p;
+}
+
 double unit_pair_overlap(const Packing& p) {
   return 1.0 - norm(p.box.separation(p.positions[0], p.positions[1]));
 }

@@ -26,6 +26,12 @@ Packing random_packing(int n_disks, double phi, std::uint64_t seed, double mu = 
 /// fixed step's drift falls below what a position can hold.
 void nudge_pair_together(Packing& p, int ulps);
 
+/// A 4 x 4 square lattice of unit disks (mu 0.1, box 4 (1 - delta)), every
+/// contact overlapping by delta = 1e-3, except disk 5, shrunk so that its
+/// four contacts overlap by 1e-6 delta: z = 4, and at a force resolution
+/// above 1e-6 <f_n> disk 5 is a rattler (z = 56/15).
+Packing lattice_with_weak_disk();
+
 /// sigma - r of disks 0 and 1 of unit diameter (negative: a gap).
 double unit_pair_overlap(const Packing& p);
 

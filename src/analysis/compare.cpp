@@ -43,10 +43,16 @@ void check_resolution(double resolution, const char* who) {
 
 }  // namespace
 
-Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution) {
+Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution,
+                          double mean_normal_force) {
   check_resolution(resolution, "resolved_contacts");
   if (resolution == 0.0) return p;
-  return resolved(p, model, resolution * measure(p, model).mean_normal_force);
+  return resolved(p, model, resolution * mean_normal_force);
+}
+
+Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution) {
+  return resolved_contacts(p, model, resolution,
+                           resolution == 0.0 ? 0.0 : measure(p, model).mean_normal_force);
 }
 
 PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
@@ -59,8 +65,8 @@ PackingComparison compare_packings(const Packing& a_in, const Packing& b_in,
   const Measurements ma_in = measure(a_in, model);
   const Measurements mb_in = measure(b_in, model);
   const bool cut = resolution > 0.0;
-  const Packing a = cut ? resolved(a_in, model, resolution * ma_in.mean_normal_force) : a_in;
-  const Packing b = cut ? resolved(b_in, model, resolution * mb_in.mean_normal_force) : b_in;
+  const Packing a = resolved_contacts(a_in, model, resolution, ma_in.mean_normal_force);
+  const Packing b = resolved_contacts(b_in, model, resolution, mb_in.mean_normal_force);
   const Measurements ma = cut ? measure(a, model) : ma_in;
   const Measurements mb = cut ? measure(b, model) : mb_in;
   PackingComparison c;

@@ -85,6 +85,7 @@ struct InputFile {
   std::string path;
   FileHeader header;
   std::vector<PackingRecord> records;
+  std::string method;  ///< method_of(header)
 };
 
 /// The record's scalar `name`, or `fallback` when it has none (a NaN it has
@@ -149,7 +150,7 @@ GroupKey key_of(const PackingRecord& r, const InputFile& file) {
   const FileHeader& header = file.header;
   GroupKey k;
   k.protocol = r.protocol;
-  k.method = method_of(header);
+  k.method = file.method;
   k.n_disks = r.packing.size();
   k.mu = r.packing.mu;
   auto offset = header.parameters.find("phi_t_offset");
@@ -203,7 +204,8 @@ Samples collect(const Group& g, double resolution) {
     // z of the network the stopping rule resolves (compare's): a contact of
     // rounding-size force, which two methods reach or miss by their errors,
     // does not count, nor hold a disk out of the rattlers.
-    push_finite(s.z_resolved, measure(resolved_contacts(p, model, resolution), model).z);
+    push_finite(s.z_resolved,
+                measure(resolved_contacts(p, model, resolution, m.mean_normal_force), model).z);
     push_finite(s.pressure, m.pressure);
     push_finite(s.sigma_hat_xy, m.sigma_hat_xy);
     // The same contacts z counts: a sliding contact sits on the cone
@@ -380,7 +382,8 @@ void run_analyze(const AnalyzeArgs& a, std::ostream& out) {
   std::vector<InputFile> inputs;
   for (const auto& f : a.files) {
     FileHeader header = read_header(f);
-    inputs.push_back({f, std::move(header), read_nonempty(f)});
+    std::string method = method_of(header);
+    inputs.push_back({f, std::move(header), read_nonempty(f), std::move(method)});
   }
   const std::set<std::string> wanted(a.statuses.begin(), a.statuses.end());
   std::map<GroupKey, Group> groups;

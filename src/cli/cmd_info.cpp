@@ -44,7 +44,10 @@ std::vector<Field> measurement_fields(const PackingRecord& r, const Measurements
       {"z", m.z, false},
       // z of the network compare and certification resolve (analyze's z_resolved).
       {"z_resolved",
-       measure(resolved_contacts(p, ModelParams{}, JammingOptions{}.network_resolution)).z, false},
+       measure(resolved_contacts(p, ModelParams{}, JammingOptions{}.network_resolution,
+                                 m.mean_normal_force))
+           .z,
+       false},
       {"pressure", m.pressure, false},
       {"sigma_xx", m.stress.xx, false},
       {"sigma_xy", m.stress.xy, false},

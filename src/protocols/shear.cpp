@@ -128,7 +128,6 @@ BisectionResult<Packing> replay_to(BisectionResult<Packing> from, double phi_t, 
   return last;
 }
 
-
 using Window = std::deque<BisectionResult<Packing>>;
 /// Offers a checkpoint of a shear run in progress: (stage, run, limit, the
 /// statistics before the stage, those of the stage, the to_phi_J window).
@@ -141,7 +140,7 @@ using Offer = std::function<void(const char*, const BisectionResult<Packing>&, d
 /// phi_J_known - offset. Only accepted states within phi_t_offset of the
 /// current phi can be the last one at or below phi_t = phi_J - offset (phi_J
 /// is at least the current phi), so a short window of them is kept. Sets
-/// pre.phi_J_compression and pre.counts, and returns that last state; or a
+/// pre.phi_J_compression, pre.phi_t and pre.counts, and returns that last state; or a
 /// failed result (pre, with its status and reason) when the compression did
 /// not jam, jammed elsewhere than a known phi_J, or phi_t is not above phi0.
 std::variant<BisectionResult<Packing>, ProtocolResult> compress_to_phi_J(
@@ -231,6 +230,7 @@ std::variant<BisectionResult<Packing>, ProtocolResult> compress_to_phi_J(
              : replay_to(std::move(window.front()), phi_t, options.compression.phi_max,
                          options.compression.dphi, relaxer, jamming);
   from.energy_per_disk = measure(from.state, relaxer.model).energy_per_disk;
+  pre.phi_t = phi_t;
   return from;
 }
 
@@ -318,7 +318,7 @@ ProtocolResult shear_jam(const ShearOptions& options, const Relaxer& relaxer,
                                    relaxer, jamming, pre, offer);
     if (auto* failed = std::get_if<ProtocolResult>(&stage)) return finish(std::move(*failed));
     from = std::move(std::get<BisectionResult<Packing>>(stage));
-    phi_t = pre.phi_J_compression - options.phi_t_offset;
+    phi_t = pre.phi_t;
   }
   pre.phi_t = phi_t;
 

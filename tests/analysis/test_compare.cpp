@@ -81,17 +81,7 @@ TEST_CASE("resolved_contacts drops contacts of rounding-size force and measure t
           "[analysis][compare]") {
   // A 4 x 4 square lattice of unit disks, every contact overlapping by delta,
   // except disk 5, shrunk so that its four contacts overlap by 1e-6 delta.
-  const double delta = 1e-3, a = 1.0 - delta;
-  Packing p;
-  p.box = Box{4 * a, 0.0};
-  p.mu = 0.1;
-  for (int i = 0; i < 16; ++i) {
-    p.positions.push_back(Vec2{(i % 4 + 0.5) * a, (i / 4 + 0.5) * a});
-    p.diameters.push_back(1.0);
-    p.angles.push_back(0.0);
-  }
-  p.diameters[5] = 1.0 - 2 * delta + 2e-6 * delta;
-  sync_contacts(p);
+  const Packing p = test::lattice_with_weak_disk();
   REQUIRE(p.contacts.size() == 32);
   const Measurements all = measure(p);
   CHECK(all.n_nonrattlers == 16);

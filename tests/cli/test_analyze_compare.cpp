@@ -390,20 +390,12 @@ TEST_CASE("analyze's z_resolved counts the contacts above --resolution <f_n> - z
           "[cli][analyze]") {
   // The lattice of resolved_contacts' test: disk 5 touches its four
   // neighbours with about 1e-6 <f_n>.
-  const double delta = 1e-3, a = 1.0 - delta;
   PackingRecord r;
   r.id = "000001";
   r.seed = 1;
   r.protocol = "compress";
   r.status = "jammed_certified";
-  r.packing.box = Box{4 * a, 0.0};
-  for (int i = 0; i < 16; ++i) {
-    r.packing.positions.push_back(Vec2{(i % 4 + 0.5) * a, (i / 4 + 0.5) * a});
-    r.packing.diameters.push_back(1.0);
-    r.packing.angles.push_back(0.0);
-  }
-  r.packing.diameters[5] = 1.0 - 2 * delta + 2e-6 * delta;
-  sync_contacts(r.packing);
+  r.packing = test::lattice_with_weak_disk();
   const std::string file = test::temp_path("an_z_resolved.h5");
   write_file(file, {{"protocol", "compress"}}, {r});
   auto z_of = [&](const std::vector<std::string>& extra) {

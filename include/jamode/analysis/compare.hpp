@@ -37,6 +37,9 @@ struct PackingComparison {
 /// measure() gives z, N' and the rattlers of that network. Throws
 /// ConfigError unless 0 <= resolution < 1.
 Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution);
+/// The same with p's <f_n> already measured (`mean_normal_force`).
+Packing resolved_contacts(const Packing& p, const ModelParams& model, double resolution,
+                          double mean_normal_force);
 
 /// Throws ConfigError if the packings do not hold the same disks.
 PackingComparison compare_packings(const Packing& a, const Packing& b,
