@@ -2,7 +2,7 @@
 """The paper, reproduced: every figure of Xiong et al. that jamode can make.
 
 Usage: /usr/bin/python3 validate/paper_figures.py JAMODE WORK_DIR OUT_DIR
-                        [--scale smoke|quick|medium|full|fire128] [--jobs J] [--report-only]
+                        [--scale smoke|quick|medium|full|fire128|fire64] [--jobs J] [--report-only]
                         [--no-carry]
 
 Runs the ensembles each figure needs (ordinary jamode runs in WORK_DIR, so
@@ -104,6 +104,10 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           mode, certified under the strict rule, but a different (inertial)
           path to each frictional packing than the default's; no A/B or
           null space (those are N = 16 studies)
+  fire64  Figs. 4-5 at the paper's N = 64 and counts with --integrator
+          fire: mu = 0, 0.1, 1, CJ 1000 and SJ 1000 at D = 0.005 each (files
+          fire_*, as fire128's: its N = 64, mu = 0.1 files are this scale's
+          first 50 seeds); Figs. 2-3 of the same packings at N = 64
 Every scale runs all its CJ ensembles first, then the SJ ones, then A and B.
 Before running, the script prints an estimate of the wall time from the
 mean wall seconds per packing of the ensembles already in WORK_DIR (else of
@@ -147,6 +151,7 @@ def scale(prefix, cj_extra, sj_extra, ensembles, fig2, fig3a, fig3b, fig4, fig5,
 
 FULL_MU = [0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0]
 FULL_OFFSETS = [0.0025, 0.005, 0.01, 0.02]
+FIG4_MU = [0.0, 0.1, 1.0]
 
 
 def _full():
@@ -195,6 +200,17 @@ def _fire128():
                  fig5=(128, FULL_MU), ab=[], nullspace=None)
 
 
+def _fire64():
+    """Figs. 4-5 at the paper's N = 64 and counts (mu = 0, 0.1, 1; CJ 1000 and SJ
+    1000 at D = 0.005 per mu) with FIRE, as fire128 (same labelled fast mode,
+    same file names: a file of one serves the other, a superset by its seeds)."""
+    ens = {(64, mu): (1000, {0.005: 1000}) for mu in FIG4_MU}
+    fire = ["--integrator", "fire"]
+    return scale("fire_", fire, fire, ens, fig2=(64, FIG4_MU), fig3a=(64, FIG4_MU),
+                 fig3b=(0.1, [64]), fig4=(64, FIG4_MU), fig5=(64, FIG4_MU), ab=[],
+                 nullspace=None)
+
+
 SCALES = {
     "smoke": scale("smoke_", ["--dphi", "1e-3"], ["--dphi", "1e-3", "--dgamma", "1e-3"],
                    {(16, 0.1): (1, {0.005: 1})}, fig2=(16, [0.1]), fig3a=(16, [0.1]),
@@ -218,6 +234,7 @@ SCALES = {
                     nullspace=(16, 0.1)),
     "full": _full(),
     "fire128": _fire128(),
+    "fire64": _fire64(),
 }
 
 # Mean wall seconds per packing on one core of the 2-core development machine

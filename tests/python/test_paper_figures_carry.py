@@ -138,6 +138,23 @@ class CompleteElsewhere(Fire128):
             self.assertEqual(pf.complete_elsewhere(self.runs, work, None, self.sc), set())
 
 
+class Fire64(unittest.TestCase):
+    def test_plan_is_figs_4_5_at_the_papers_n_and_counts(self):
+        sc = pf.SCALES["fire64"]
+        runs = pf.plan(sc)
+        self.assertEqual([(r["kind"], r["N"], r["mu"], r["offset"], r["count"]) for r in runs],
+                         [("cj", 64, mu, None, 1000) for mu in (0.0, 0.1, 1.0)]
+                         + [("sj", 64, mu, 0.005, 1000) for mu in (0.0, 0.1, 1.0)])
+        self.assertTrue(all(r["fire"] for r in runs))
+        self.assertEqual((sc["fig4"], sc["fig5"]), ((64, [0.0, 0.1, 1.0]), (64, [0.0, 0.1, 1.0])))
+
+    def test_files_are_fire128s_at_n_64(self):
+        big, small = pf.SCALES["fire64"], pf.SCALES["fire128"]
+        self.assertEqual(pf.cj_name(big, 64, 0.1), pf.cj_name(small, 64, 0.1))
+        self.assertEqual(pf.sj_name(big, 64, 0.1, 0.005), pf.sj_name(small, 64, 0.1, 0.005))
+        self.assertEqual(pf.cj_name(big, 64, 0.0), "fire_cj64_mu0_strict.h5")
+
+
 class EstimateFromEarlierTimings(unittest.TestCase):
     def test_own_then_nearest_smaller_mu_then_table(self):
         sc = pf.SCALES["fire128"]
