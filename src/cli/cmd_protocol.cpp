@@ -85,6 +85,7 @@ struct ProtocolArgs {
   std::string stop = "strict";
   std::string input;
   std::string phi_J_from;  ///< shear: each seed's compression phi_J from this file
+  bool phi_J_only = false;  ///< shear: only the seeds phi_J_from has a compression of
   std::string out;
   bool overwrite = false;
   int jobs = 1;
@@ -193,6 +194,8 @@ void validate(ProtocolArgs& a) {
     throw ConfigError("--input is for protocols A and B only");
   if (!a.phi_J_from.empty() && a.protocol != "shear")
     throw ConfigError("--phi-J-from is for --protocol shear (with --phi-t-offset, the default)");
+  if (a.phi_J_only && a.phi_J_from.empty())
+    throw ConfigError("--phi-J-only needs --phi-J-from, the compress file whose seeds it runs");
   if (from_file && a.jamming.regrow_step)
     throw ConfigError("--regrow-step is for --protocol compress and shear (A and B take no "
                       "bisection steps to regrow)");
@@ -741,7 +744,8 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
     // --phi-J-from: each seed's compression phi_J, from a compress file of the
     // same compression (every parameter but the shear's own), carried by the
     // task as its source record. A seed it has no jammed packing of runs its
-    // own compression to phi_J.
+    // own compression to phi_J, or under --phi-J-only is left for a later run
+    // (the compress run may still be making it).
     std::map<std::uint64_t, const PackingRecord*> cj_by_seed;
     if (!a.phi_J_from.empty()) {
       const FileHeader cj_header = read_header(a.phi_J_from);
@@ -776,19 +780,33 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
              same_failure(r)))
           cj_by_seed[r.seed] = &r;
     }
+    std::size_t left = 0;  // --phi-J-only: seeds the file has no compression of
     for (int k = 0; k < a.count; ++k) {
       const std::uint64_t seed = a.seed + static_cast<std::uint64_t>(k);
       auto it = cj_by_seed.find(seed);
-      tasks.push_back(Task{seed_id(seed), seed, it == cj_by_seed.end() ? nullptr : it->second});
+      if (it == cj_by_seed.end() && a.phi_J_only)
+        ++left;
+      else
+        tasks.push_back(Task{seed_id(seed), seed, it == cj_by_seed.end() ? nullptr : it->second});
     }
-    if (!a.phi_J_from.empty() && !a.quiet)
+    if (tasks.empty() && a.phi_J_only)
+      throw InputError("--phi-J-only: " + a.phi_J_from + " has no jammed or failed compression "
+                       "of any of seeds " + std::to_string(a.seed) + "-" +
+                       std::to_string(a.seed + static_cast<std::uint64_t>(a.count) - 1) +
+                       ", so there is nothing to run");
+    if (!a.phi_J_from.empty() && !a.quiet) {
       ctx.out << "--phi-J-from " << a.phi_J_from << ": the phi_J of "
               << std::count_if(tasks.begin(), tasks.end(),
                                [](const Task& t) { return t.source && t.source->status != "failed"; })
-              << " of " << tasks.size() << " seeds, the failed compression of "
+              << " of " << tasks.size() + left << " seeds, the failed compression of "
               << std::count_if(tasks.begin(), tasks.end(),
-                               [](const Task& t) { return t.source && t.source->status == "failed"; })
-              << " (the others compress to their own)\n";
+                               [](const Task& t) { return t.source && t.source->status == "failed"; });
+      if (a.phi_J_only)
+        ctx.out << " (--phi-J-only: the other " << left
+                << " are left for a later run of this command)\n";
+      else
+        ctx.out << " (the others compress to their own)\n";
+    }
   }
 
   FileHeader header;
@@ -993,6 +1011,11 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
                  "shear: each seed's compression phi_J from this compress file of the same "
                  "parameters; its compression then stops at phi_J - offset (the same packings, "
                  "without the run to phi_J)")
+      ->group(g);
+  app.add_flag("--phi-J-only", a->phi_J_only,
+               "shear, with --phi-J-from: run only the seeds that file has a compression of; "
+               "the others are left for a later run of the same command (while the compress "
+               "run is still making them)")
       ->group(g);
   app.add_option("--dgamma", a->dgamma, "shear: initial strain step")->capture_default_str()->group(g);
   app.add_option("--gamma-max", a->gamma_max, "shear: strain at which a run is unjammed")

@@ -450,6 +450,47 @@ TEST_CASE("shear with phi_J from a compress file (--phi-J-from): the plain run's
     CHECK(y.labels.count("phi_J_compression_from") == (from_file ? 1u : 0u));
     if (from_file) CHECK(y.scalars.at("minimizations") < x.scalars.at("minimizations"));
   }
+  // --phi-J-only: the seeds the file has no compression of are left for a
+  // later run of the same command, which makes them once the file has them.
+  const std::string cj_more = test::temp_path("cli_phi_j_only_cj.h5");
+  const std::string only = test::temp_path("cli_phi_j_only.h5");
+  REQUIRE(jamode_cli(plus(small_run("compress", cj_more), {"--seed", "2", "--count", "2"})).code ==
+          0);
+  std::vector<std::string> loud_only = small_run("shear", only);
+  loud_only.pop_back();  // not --quiet
+  const std::vector<std::string> only_args =
+      plus(loud_only, plus(sj, {"--phi-J-from", cj_more, "--phi-J-only"}));
+  const Run o = jamode_cli(only_args);
+  INFO(o.err);
+  REQUIRE(o.code == 0);
+  CHECK_THAT(o.out, Contains("the phi_J of 2 of 3 seeds"));
+  CHECK_THAT(o.out, Contains("the other 1 are left for a later run"));
+  auto same_packing = [](const PackingRecord& x, const PackingRecord& y) {
+    PackingRecord px, py;
+    px.packing = x.packing;
+    py.packing = y.packing;
+    return record_to_bytes(px) == record_to_bytes(py);
+  };
+  {
+    const auto c = records_of(only);
+    REQUIRE(c.size() == 2);
+    CHECK(c.count("000004") == 0);
+    for (const auto& [id, y] : c) CHECK(same_packing(b.at(id), y));
+  }
+  // The compress run makes seed 4; the same shear command then adds it.
+  REQUIRE(jamode_cli(plus(small_run("compress", cj_more), {"--seed", "2", "--count", "3"})).code ==
+          0);
+  const Run o2 = jamode_cli(only_args);
+  INFO(o2.err);
+  REQUIRE(o2.code == 0);
+  CHECK_THAT(o2.out, Contains("resuming, 2 of 3 packings already done"));
+  {
+    const auto c = records_of(only);
+    REQUIRE(c.size() == 3);
+    CHECK(c.at("000004").labels.count("phi_J_compression_from") == 1);
+    CHECK(same_packing(a.at("000004"), c.at("000004")));
+  }
+
   // A compression that failed in a minimization fails the same way in the
   // shear run: its record is made from the file's, the same as the plain run's.
   const std::string cj_failed = test::temp_path("cli_phi_j_from_cj_failed.h5");
@@ -492,6 +533,10 @@ TEST_CASE("shear with phi_J from a compress file (--phi-J-from): the plain run's
       {plus(small_run("shear", out), {"--phi-J-from", plain}), "not a compress run"},
       {plus(small_run("shear", out), {"--phi-t", "0.7", "--phi-J-from", cj}), "--phi-t-offset"},
       {plus(small_run("compress", out), {"--phi-J-from", cj}), "--phi-J-from is for"},
+      {plus(small_run("shear", out), {"--phi-J-only"}), "--phi-J-only needs --phi-J-from"},
+      {plus(small_run("shear", out), {"--seed", "10", "--count", "2", "--phi-J-from", cj,
+                                      "--phi-J-only"}),
+       "of any of seeds 10-11, so there is nothing to run"},
   };
   for (const Case& c : cases) {
     const Run bad = jamode_cli(c.args);
