@@ -104,10 +104,13 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           mode, certified under the strict rule, but a different (inertial)
           path to each frictional packing than the default's; no A/B or
           null space (those are N = 16 studies)
-  fire64  Figs. 4-5 at the paper's N = 64 and counts with --integrator
-          fire: mu = 0, 0.1, 1, CJ 1000 and SJ 1000 at D = 0.005 each (files
-          fire_*, as fire128's: its N = 64, mu = 0.1 files are this scale's
-          first 50 seeds); Figs. 2-3 of the same packings at N = 64
+  fire64  what fire128 leaves at other N, at the paper's N and counts with
+          --integrator fire: Fig. 3(a) at N = 32 (mu = 0, 0.1, 1; CJ 50,
+          SJ 50 at D = 0.0025, 0.005, 0.01, 0.02, 0.04) and Figs. 4-5 at
+          N = 64 (the same mu; CJ 1000, SJ 1000 at D = 0.005); Fig. 2 of the
+          N = 64 packings, Fig. 3(b) at N = 32 and 64. Files fire_*, as
+          fire128's (whose N = 32 and 64 files at mu = 0.1 are these
+          files' first 20 and 50 seeds)
 Every scale runs all its CJ ensembles first, then the SJ ones, then A and B.
 Before running, the script prints an estimate of the wall time from the
 mean wall seconds per packing of the ensembles already in WORK_DIR (else of
@@ -201,13 +204,16 @@ def _fire128():
 
 
 def _fire64():
-    """Figs. 4-5 at the paper's N = 64 and counts (mu = 0, 0.1, 1; CJ 1000 and SJ
-    1000 at D = 0.005 per mu) with FIRE, as fire128 (same labelled fast mode,
-    same file names: a file of one serves the other, a superset by its seeds)."""
-    ens = {(64, mu): (1000, {0.005: 1000}) for mu in FIG4_MU}
+    """The figures fire128 leaves at other N, at the paper's N and counts with
+    FIRE: Fig. 3(a) at N = 32 (mu = 0, 0.1, 1; CJ 50, SJ 50 at each of the full
+    scale's offsets) and Figs. 4-5 at N = 64 (the same mu; CJ 1000 and SJ 1000 at
+    D = 0.005). Same labelled fast mode and file names as fire128: a file of one
+    serves the other, a superset by its seeds."""
+    ens = {(32, mu): (50, {d: 50 for d in FULL_OFFSETS + [0.04]}) for mu in FIG4_MU}
+    ens.update({(64, mu): (1000, {0.005: 1000}) for mu in FIG4_MU})
     fire = ["--integrator", "fire"]
-    return scale("fire_", fire, fire, ens, fig2=(64, FIG4_MU), fig3a=(64, FIG4_MU),
-                 fig3b=(0.1, [64]), fig4=(64, FIG4_MU), fig5=(64, FIG4_MU), ab=[],
+    return scale("fire_", fire, fire, ens, fig2=(64, FIG4_MU), fig3a=(32, FIG4_MU),
+                 fig3b=(0.1, [32, 64]), fig4=(64, FIG4_MU), fig5=(64, FIG4_MU), ab=[],
                  nullspace=None)
 
 

@@ -139,14 +139,18 @@ class CompleteElsewhere(Fire128):
 
 
 class Fire64(unittest.TestCase):
-    def test_plan_is_figs_4_5_at_the_papers_n_and_counts(self):
+    def test_plan_is_figs_3a_4_5_at_the_papers_n_and_counts(self):
         sc = pf.SCALES["fire64"]
         runs = pf.plan(sc)
+        mus, offsets = (0.0, 0.1, 1.0), (0.0025, 0.005, 0.01, 0.02, 0.04)
         self.assertEqual([(r["kind"], r["N"], r["mu"], r["offset"], r["count"]) for r in runs],
-                         [("cj", 64, mu, None, 1000) for mu in (0.0, 0.1, 1.0)]
-                         + [("sj", 64, mu, 0.005, 1000) for mu in (0.0, 0.1, 1.0)])
+                         [("cj", 32, mu, None, 50) for mu in mus]
+                         + [("cj", 64, mu, None, 1000) for mu in mus]
+                         + [("sj", 32, mu, d, 50) for mu in mus for d in offsets]
+                         + [("sj", 64, mu, 0.005, 1000) for mu in mus])
         self.assertTrue(all(r["fire"] for r in runs))
-        self.assertEqual((sc["fig4"], sc["fig5"]), ((64, [0.0, 0.1, 1.0]), (64, [0.0, 0.1, 1.0])))
+        self.assertEqual((sc["fig3a"], sc["fig4"], sc["fig5"]),
+                         ((32, list(mus)), (64, list(mus)), (64, list(mus))))
 
     def test_files_are_fire128s_at_n_64(self):
         big, small = pf.SCALES["fire64"], pf.SCALES["fire128"]
