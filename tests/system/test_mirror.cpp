@@ -1,0 +1,99 @@
+// Mirror symmetry. Under the reflection x -> -x (with the Lees-Edwards strain
+// gamma -> -gamma, every angle and every tangential stretch negated) the force
+// law maps onto itself: F_x -> -F_x, F_y -> F_y, tau -> -tau, U unchanged,
+// Sigma_xy -> -Sigma_xy. Each relaxation backend must then commute with the
+// reflection too; that is what makes an isotropic protocol's P(Sigma_hat_xy)
+// symmetric about zero (SPEC 8: CJ's Gaussian of zero mean). A backend with a
+// handedness (a sign slip between a torque and the slip rate it drives, say)
+// would relax a packing and its mirror image to packings that are not mirror
+// images of each other.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "jamode/analysis/measurements.hpp"
+#include "jamode/protocols/protocol.hpp"
+#include "jamode/system/force_field.hpp"
+#include "support.hpp"
+
+using namespace jamode;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+Packing mirrored(const Packing& p) {
+  Packing q = p;
+  q.box.gamma = -p.box.gamma;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    q.positions[i] = q.box.wrap({-p.positions[i].x, p.positions[i].y});
+    q.angles[i] = -p.angles[i];
+  }
+  for (auto& c : q.contacts) c.xi = -c.xi;
+  return q;
+}
+
+/// Largest distance between the disks of `a` and those of `b`, taken across
+/// the periodic boundaries.
+double max_displacement(const Packing& a, const Packing& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, norm(a.box.separation(a.positions[i], b.positions[i])));
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("the force law commutes with the mirror x -> -x", "[system]") {
+  const double gamma = GENERATE(0.0, 0.3, -1.35);
+  CAPTURE(gamma);
+  const Packing p = test::random_packing(48, 0.86, 31, 0.5, gamma);
+  const Packing q = mirrored(p);
+  REQUIRE(p.contacts.size() > 40);
+  const ForceEvaluation e = evaluate_forces(p, ModelParams{});
+  const ForceEvaluation m = evaluate_forces(q, ModelParams{});
+  REQUIRE(m.contacts.size() == e.contacts.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    REQUIRE_THAT(m.forces[i].x, WithinAbs(-e.forces[i].x, 1e-13));
+    REQUIRE_THAT(m.forces[i].y, WithinAbs(e.forces[i].y, 1e-13));
+    REQUIRE_THAT(m.torques[i], WithinAbs(-e.torques[i], 1e-13));
+  }
+  for (std::size_t c = 0; c < e.contacts.size(); ++c)
+    REQUIRE_THAT(m.contacts[c].slip_rate, WithinAbs(-e.contacts[c].slip_rate, 1e-13));
+  const Measurements a = measure(p), b = measure(q);
+  CHECK_THAT(b.energy, WithinRel(a.energy, 1e-12));
+  CHECK_THAT(b.stress.xy, WithinAbs(-a.stress.xy, 1e-14));
+  CHECK_THAT(b.stress.xx, WithinRel(a.stress.xx, 1e-12));
+  CHECK_THAT(b.stress.yy, WithinRel(a.stress.yy, 1e-12));
+  CHECK_THAT(b.sigma_hat_xy, WithinAbs(-a.sigma_hat_xy, 1e-12));
+  CHECK(std::fabs(a.sigma_hat_xy) > 1e-3);  // a test of the sign, not of zero
+}
+
+TEST_CASE("every backend relaxes a frictional packing and its mirror image to mirror images",
+          "[system][engine]") {
+  // The default, its two overdamped halves and the inertial fixed-step and
+  // FIRE backends (the ensembles of validate/ use the first and the last).
+  const std::string backend = GENERATE("erk-bdf", "arkode-erk", "cvode-bdf", "verlet", "fire");
+  const double mu = GENERATE(0.1, 1.0);
+  CAPTURE(backend, mu);
+  const Packing start = test::random_packing(16, 0.84, 7, mu);
+  const Relaxer relax = test::relaxer_for(backend);
+  const MinimizeResult r = relax(start);
+  const MinimizeResult s = relax(mirrored(start));
+  REQUIRE(r.ok());
+  REQUIRE(s.ok());
+  const Packing image = mirrored(r.packing);
+  const Measurements a = measure(r.packing), b = measure(s.packing);
+  INFO("Sigma_hat_xy " << a.sigma_hat_xy << " and, mirrored, " << b.sigma_hat_xy
+                       << "; largest displacement from the mirror image "
+                       << max_displacement(image, s.packing));
+  // The two runs differ by rounding only (-x wraps to L - x), which the
+  // relaxation carries to its end; it must not grow to a different packing.
+  CHECK(max_displacement(image, s.packing) < 1e-6);
+  CHECK(s.packing.contacts.size() == r.packing.contacts.size());
+  CHECK_THAT(b.sigma_hat_xy, WithinAbs(-a.sigma_hat_xy, 1e-6));
+  CHECK_THAT(b.phi, WithinRel(a.phi, 1e-12));
+  CHECK(std::fabs(a.sigma_hat_xy) > 1e-3);
+}
