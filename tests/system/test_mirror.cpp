@@ -14,6 +14,8 @@
 #include <string>
 
 #include "jamode/analysis/measurements.hpp"
+#include "jamode/packing/generate.hpp"
+#include "jamode/protocols/compression.hpp"
 #include "jamode/protocols/protocol.hpp"
 #include "jamode/system/force_field.hpp"
 #include "support.hpp"
@@ -96,4 +98,44 @@ TEST_CASE("every backend relaxes a frictional packing and its mirror image to mi
   CHECK_THAT(b.sigma_hat_xy, WithinAbs(-a.sigma_hat_xy, 1e-6));
   CHECK_THAT(b.phi, WithinRel(a.phi, 1e-12));
   CHECK(std::fabs(a.sigma_hat_xy) > 1e-3);
+}
+
+TEST_CASE("a whole compression by the default from a start and from its mirror image jams to "
+          "mirror images",
+          "[system][engine][protocols]") {
+  // Hundreds of minimizations, each a bisection decision on U/N: the rounding
+  // that separates the two runs (-x wraps to L - x) must stay far below every
+  // threshold, and the faithful overdamped path keeps it there (measured:
+  // 1.5e-10 to 1.2e-8 at the end over the four cases). FIRE's inertial path
+  // does not: at mu = 1 on the same two seeds it ends 4e-5 and 6e-4 away from
+  // the mirror image, seed 2 on another packing (Sigma_hat_xy 0.162 against a
+  // mirrored -0.043), so FIRE is held to the single relaxation above.
+  const std::uint64_t seed = GENERATE(1, 2);
+  const double mu = GENERATE(0.1, 1.0);
+  CAPTURE(seed, mu);
+  const CompressionOptions c = test::small_compression(seed, mu);
+  const Relaxer relax = test::relaxer_for("erk-bdf");
+  const JammingOptions jamming;
+  auto jam = [&](const Packing& start) {
+    SolverStats stats;
+    const double e0 = measure(start, relax.model).energy_per_disk;
+    return compress_with_bisection(start, e0, c.dphi, c.dphi, c.phi_max, relax, jamming, stats);
+  };
+  const Packing start = generate_packing(c.start);
+  const BisectionResult<Packing> a = jam(start);
+  const BisectionResult<Packing> b = jam(mirrored(start));
+  REQUIRE(a.stop == BisectionStop::jammed);
+  REQUIRE(b.stop == BisectionStop::jammed);
+  const Measurements ma = measure(a.state), mb = measure(b.state);
+  INFO("phi_J " << ma.phi << " and " << mb.phi << "; Sigma_hat_xy " << ma.sigma_hat_xy << " and "
+                << mb.sigma_hat_xy << "; largest displacement from the mirror image "
+                << max_displacement(mirrored(a.state), b.state));
+  CHECK(a.counts.accepted == b.counts.accepted);
+  CHECK(a.counts.trials == b.counts.trials);
+  CHECK_THAT(mb.phi, WithinRel(ma.phi, 1e-12));
+  CHECK(max_displacement(mirrored(a.state), b.state) < 1e-7);
+  // At U/N ~ 1e-16 the pressure is small, so Sigma_hat_xy magnifies the
+  // difference: 8e-5 at seed 2 for a displacement of 1.4e-9.
+  CHECK_THAT(mb.sigma_hat_xy, WithinAbs(-ma.sigma_hat_xy, 1e-3));
+  CHECK(mb.z == ma.z);
 }
