@@ -1,6 +1,6 @@
 // The failure and stability atlas: where each method of the engine fails,
 // why, shown by measurement, and what jamode does about it. One program,
-// six sub-studies, each on the simplest scene that answers its question.
+// seven sub-studies, each on the simplest scene that answers its question.
 //
 //   verlet     velocity Verlet beyond its stability limit. Inertial model
 //              (m = b_n = 1, the verlet backend's drag), N = 32, phi = 0.86,
@@ -76,6 +76,19 @@
 //              evaluating every root function at the iterates of another
 //              root's search); with either, always when the window exceeds
 //              twice the step in use.
+//   mirror     rounding carried to the end of a whole compression. A start
+//              and its mirror image x -> -x (angles and stretches negated)
+//              are the same scene; only the rounding differs (-x wraps to
+//              L - x). N = 16, phi0 = 0.5, dphi = 1e-3 (the tests' small
+//              compression), mu = 0.1 and 1, seeds 1-10 (quick: mu = 1, 2
+//              seeds), compressed to phi_J by the default (erk-bdf) and by
+//              FIRE. Reported per run: phi_J of both, Sigma_hat_xy of the one
+//              and minus that of the other, the largest distance of a disk
+//              from its mirror image, the same contact network (jamode
+//              compare's, at 1e-4 <f_n>). Checked: the default ends on the
+//              mirror image (every disk within 1e-6) from every start.
+//              (tests/system/test_mirror.cpp checks every backend's single
+//              relaxation for the symmetry itself.)
 //
 // Usage: failure_atlas [--quick] [--study NAME[,NAME...]] [--out DIR]
 // --quick: fewer points, scenes and shorter caps (the ctest smoke run, ~15 s);
@@ -1393,10 +1406,93 @@ void study_grazing(Context& ctx) {
 
 }  // namespace
 
+// ------------------------------------------------------------------ 7. mirror
+
+Packing mirror_image(const Packing& p) {
+  Packing q = p;
+  q.box.gamma = -p.box.gamma;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    q.positions[i] = q.box.wrap({-p.positions[i].x, p.positions[i].y});
+    q.angles[i] = -p.angles[i];
+  }
+  for (auto& c : q.contacts) c.xi = -c.xi;
+  return q;
+}
+
+void study_mirror(Context& ctx) {
+  std::printf(
+      "\n== mirror: a compression from a start and from its mirror image (N = 16, phi0 = 0.5, "
+      "dphi = 1e-3)\n");
+  const auto t0 = Clock::now();
+  Csv csv(ctx, "mirror",
+          "method,mu,seed,status,status_mirror,phi_J,phi_J_mirror,sigma_hat_xy,"
+          "minus_sigma_hat_xy_mirror,max_displacement,same_network,trials,trials_mirror,wall_s");
+  const std::vector<double> mus = ctx.quick ? std::vector<double>{1.0}
+                                            : std::vector<double>{0.1, 1.0};
+  const int seeds = ctx.quick ? 2 : 10;
+  std::printf("  %-8s %4s %4s %12s %12s %10s %10s %9s %5s\n", "method", "mu", "seed", "phi_J",
+              "mirror - it", "Sig_hat", "-mirror's", "max |dr|", "same");
+  for (const std::string method : {"erk-bdf", "fire"})
+    for (double mu : mus) {
+      int ended_on_image = 0, runs = 0;
+      for (int seed = 1; seed <= seeds; ++seed) {
+        CompressionOptions c;
+        c.start.n_disks = 16;
+        c.start.mu = mu;
+        c.start.seed = static_cast<std::uint64_t>(seed);
+        c.start.phi = 0.5;
+        c.dphi = 1e-3;
+        BackendOptions b;
+        b.name = method;
+        const Relaxer relaxer = Relaxer::for_backend(b, MinimizerOptions{});
+        const JammingOptions jamming;
+        const auto t1 = Clock::now();
+        auto jam = [&](const Packing& start) {
+          SolverStats stats;
+          const double e0 = measure(start, relaxer.model).energy_per_disk;
+          return compress_with_bisection(start, e0, c.dphi, c.dphi, c.phi_max, relaxer, jamming,
+                                         stats);
+        };
+        const Packing start = generate_packing(c.start);
+        const BisectionResult<Packing> a = jam(start);
+        const BisectionResult<Packing> m = jam(mirror_image(start));
+        const double wall = seconds_since(t1);
+        const bool both = a.stop == BisectionStop::jammed && m.stop == BisectionStop::jammed;
+        const Packing image = mirror_image(a.state);
+        double worst = 0.0;
+        for (std::size_t i = 0; i < image.size(); ++i)
+          worst = std::max(worst, norm(image.box.separation(image.positions[i],
+                                                            m.state.positions[i])));
+        const Measurements ma = measure(a.state), mm = measure(m.state);
+        const bool same = both && compare_packings(image, m.state, ModelParams{}, 1e-4).same_network;
+        ++runs;
+        if (both && worst < 1e-6) ++ended_on_image;
+        std::printf("  %-8s %4g %4d %12.9f %12.3e %10.6f %10.6f %9.2e %5s\n", method.c_str(), mu,
+                    seed, ma.phi, mm.phi - ma.phi, ma.sigma_hat_xy, -mm.sigma_hat_xy, worst,
+                    same ? "yes" : "no");
+        csv.row(format("%s,%g,%d,%s,%s,%.12f,%.12f,%.8f,%.8f,%.4e,%d,%lld,%lld,%.3f",
+                       method.c_str(), mu, seed, to_string(a.stop), to_string(m.stop), ma.phi,
+                       mm.phi, ma.sigma_hat_xy, -mm.sigma_hat_xy, worst, same ? 1 : 0,
+                       static_cast<long long>(a.counts.trials),
+                       static_cast<long long>(m.counts.trials), wall));
+      }
+      std::printf("  %s, mu = %g: %d of %d starts end on the mirror image (every disk within "
+                  "1e-6)\n",
+                  method.c_str(), mu, ended_on_image, runs);
+      if (method == "erk-bdf")
+        check(ctx, ended_on_image == runs,
+              format("mu = %g: the default compresses each of %d starts and its mirror image to "
+                     "mirror images (every disk within 1e-6)",
+                     mu, runs));
+    }
+  std::printf("  (mirror: %.1f s)\n", seconds_since(t0));
+}
+
 int main(int argc, char** argv) {
   const std::vector<std::pair<std::string, void (*)(Context&)>> studies = {
       {"verlet", &study_verlet}, {"erk-stall", &study_erk_stall}, {"bdf-order", &study_bdf_order},
-      {"fire", &study_fire},     {"chatter", &study_chatter},     {"grazing", &study_grazing}};
+      {"fire", &study_fire},     {"chatter", &study_chatter},     {"grazing", &study_grazing},
+      {"mirror", &study_mirror}};
   std::string names;
   for (const auto& s : studies) names += (names.empty() ? "" : ",") + s.first;
   auto usage = [&] {

@@ -487,6 +487,61 @@ def plot_grazing(directory, out_dir):
     save_figure(fig, out_dir, "failure_atlas_grazing_figure", plotted)
 
 
+# ---------------------------------------------------------------------- mirror
+
+def plot_mirror(directory, out_dir):
+    rows = load(directory, "mirror")
+    if rows is None:
+        return
+    need(rows, "mirror", ("method", "mu", "seed", "max_displacement", "sigma_hat_xy",
+                          "minus_sigma_hat_xy_mirror", "same_network"))
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 4.0))
+    styles = {"erk-bdf": dict(color="tab:blue", label="default (erk-bdf)"),
+              "fire": dict(color="tab:red", label="FIRE")}
+    markers = {0.1: "o", 1.0: "s"}
+    plotted = []
+    for method in unique(rows, "method"):
+        st = styles.get(method, dict(color="k", label=method))
+        for mu in unique(rows, "mu"):
+            mine = [r for r in rows if r["method"] == method and r["mu"] == mu]
+            if not mine:
+                continue
+            m = markers.get(number(mu), "^")
+            label = f"{st['label']}, mu = {mu}"
+            seeds = [number(r["seed"]) for r in mine]
+            dr = [max(number(r["max_displacement"]), 1e-16) for r in mine]
+            axes[0].plot(seeds, dr, linestyle="none", marker=m, color=st["color"],
+                         fillstyle="full" if number(mu) > 0.5 else "none", label=label)
+            a = [number(r["sigma_hat_xy"]) for r in mine]
+            b = [number(r["minus_sigma_hat_xy_mirror"]) for r in mine]
+            axes[1].plot(a, b, linestyle="none", marker=m, color=st["color"],
+                         fillstyle="full" if number(mu) > 0.5 else "none", label=label)
+            plotted += [dict(method=method, mu=mu, seed=r["seed"], max_displacement=d,
+                             sigma_hat_xy=x, minus_sigma_hat_xy_mirror=y,
+                             same_network=r["same_network"])
+                        for r, d, x, y in zip(mine, dr, a, b)]
+    axes[0].axhline(1e-6, color="gray", linestyle="--", linewidth=1)
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("seed")
+    axes[0].set_ylabel("largest distance of a disk from its mirror image", fontsize=8)
+    axes[0].set_title("the two ends, disk by disk (dashed: the check, 1e-6)", fontsize=9)
+    axes[0].legend(fontsize=7)
+    lim = max([abs(number(p["sigma_hat_xy"])) for p in plotted] +
+              [abs(number(p["minus_sigma_hat_xy_mirror"])) for p in plotted] + [0.1]) * 1.1
+    axes[1].plot([-lim, lim], [-lim, lim], color="gray", linewidth=0.8)
+    axes[1].set_xlim(-lim, lim)
+    axes[1].set_ylim(-lim, lim)
+    axes[1].set_xlabel(r"$\hat\Sigma_{xy}$ from the start")
+    axes[1].set_ylabel(r"$-\hat\Sigma_{xy}$ from its mirror image")
+    axes[1].set_title("on the diagonal: the mirror image's packing", fontsize=9)
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.25)
+    fig.suptitle("A compression from a start and from its mirror image x -> -x (N = 16, "
+                 "phi0 = 0.5, dphi = 1e-3): only the rounding differs", fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, out_dir, "failure_atlas_mirror_figure", plotted)
+
+
 def main():
     if len(sys.argv) not in (2, 3):
         raise InputError("usage: plot_failure_atlas.py DIR [OUT_DIR]")
@@ -496,7 +551,7 @@ def main():
         raise InputError(f"{directory}: not a directory")
     make_output_dir(out_dir)
     for plot in (plot_verlet, plot_erk_stall, plot_bdf_order, plot_fire, plot_chatter,
-                 plot_grazing):
+                 plot_grazing, plot_mirror):
         plot(directory, out_dir)
 
 
