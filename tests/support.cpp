@@ -1,5 +1,6 @@
 #include "support.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -78,6 +79,13 @@ CompressionOptions small_compression(std::uint64_t seed, double mu) {
   c.start.phi = 0.5;
   c.dphi = 1e-3;
   return c;
+}
+
+double max_displacement(const Packing& a, const Packing& b) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    d = std::max(d, norm(a.box.separation(a.positions[i], b.positions[i])));
+  return d;
 }
 
 Relaxer relaxer_for(const std::string& backend) {

@@ -32,6 +32,10 @@ void nudge_pair_together(Packing& p, int ulps);
 /// above 1e-6 <f_n> disk 5 is a rattler (z = 56/15).
 Packing lattice_with_weak_disk();
 
+/// Largest distance between disk i of `a` and disk i of `b`, across the
+/// periodic boundaries (a's box).
+double max_displacement(const Packing& a, const Packing& b);
+
 /// sigma - r of disks 0 and 1 of unit diameter (negative: a gap).
 double unit_pair_overlap(const Packing& p);
 

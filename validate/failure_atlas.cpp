@@ -1408,17 +1408,6 @@ void study_grazing(Context& ctx) {
 
 // ------------------------------------------------------------------ 7. mirror
 
-Packing mirror_image(const Packing& p) {
-  Packing q = p;
-  q.box.gamma = -p.box.gamma;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    q.positions[i] = q.box.wrap({-p.positions[i].x, p.positions[i].y});
-    q.angles[i] = -p.angles[i];
-  }
-  for (auto& c : q.contacts) c.xi = -c.xi;
-  return q;
-}
-
 void study_mirror(Context& ctx) {
   std::printf(
       "\n== mirror: a compression from a start and from its mirror image (N = 16, phi0 = 0.5, "
@@ -1435,6 +1424,10 @@ void study_mirror(Context& ctx) {
   for (const std::string method : {"erk-bdf", "fire"})
     for (double mu : mus) {
       int ended_on_image = 0, runs = 0;
+      BackendOptions b;
+      b.name = method;
+      const Relaxer relaxer = Relaxer::for_backend(b, MinimizerOptions{});
+      const JammingOptions jamming;
       for (int seed = 1; seed <= seeds; ++seed) {
         CompressionOptions c;
         c.start.n_disks = 16;
@@ -1442,10 +1435,6 @@ void study_mirror(Context& ctx) {
         c.start.seed = static_cast<std::uint64_t>(seed);
         c.start.phi = 0.5;
         c.dphi = 1e-3;
-        BackendOptions b;
-        b.name = method;
-        const Relaxer relaxer = Relaxer::for_backend(b, MinimizerOptions{});
-        const JammingOptions jamming;
         const auto t1 = Clock::now();
         auto jam = [&](const Packing& start) {
           SolverStats stats;

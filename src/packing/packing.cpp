@@ -20,6 +20,17 @@ double disk_area(const Packing& p) { return disk_area(p.diameters); }
 
 double packing_fraction(const Packing& p) { return disk_area(p) / p.box.area(); }
 
+Packing mirror_image(const Packing& p) {
+  Packing q = p;
+  q.box.gamma = -p.box.gamma;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    q.positions[i] = q.box.wrap({-p.positions[i].x, p.positions[i].y});
+    q.angles[i] = -p.angles[i];
+  }
+  for (auto& c : q.contacts) c.xi = -c.xi;
+  return q;
+}
+
 void sync_contacts(Packing& p) {
   double max_diameter = 0.0;
   for (double s : p.diameters) max_diameter = std::max(max_diameter, s);

@@ -46,13 +46,6 @@ Snapshot integrate_to(const Packing& start, double mass, Dynamics dynamics, doub
   return {system.packing(), system.event_counts()};
 }
 
-double max_displacement(const Packing& a, const Packing& b) {
-  double d = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    d = std::max(d, norm(a.box.separation(a.positions[i], b.positions[i])));
-  return d;
-}
-
 }  // namespace
 
 TEST_CASE("the overdamped model is the m -> 0 limit of the inertial model", "[engine]") {
@@ -70,7 +63,7 @@ TEST_CASE("the overdamped model is the m -> 0 limit of the inertial model", "[en
   std::vector<double> log_m, log_d;
   for (double m : masses) {
     const Snapshot inertial = integrate_to(start, m, Dynamics::inertial, t_end, backend);
-    const double d = max_displacement(inertial.packing, overdamped.packing);
+    const double d = test::max_displacement(inertial.packing, overdamped.packing);
     UNSCOPED_INFO("m = " << m << ": max |dr| = " << d << ", events " << inertial.events.total()
                          << " (overdamped " << overdamped.events.total() << ")");
     log_m.push_back(std::log(m));

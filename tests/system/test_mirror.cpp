@@ -24,35 +24,11 @@ using namespace jamode;
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 
-namespace {
-
-Packing mirrored(const Packing& p) {
-  Packing q = p;
-  q.box.gamma = -p.box.gamma;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    q.positions[i] = q.box.wrap({-p.positions[i].x, p.positions[i].y});
-    q.angles[i] = -p.angles[i];
-  }
-  for (auto& c : q.contacts) c.xi = -c.xi;
-  return q;
-}
-
-/// Largest distance between the disks of `a` and those of `b`, taken across
-/// the periodic boundaries.
-double max_displacement(const Packing& a, const Packing& b) {
-  double worst = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    worst = std::max(worst, norm(a.box.separation(a.positions[i], b.positions[i])));
-  return worst;
-}
-
-}  // namespace
-
 TEST_CASE("the force law commutes with the mirror x -> -x", "[system]") {
   const double gamma = GENERATE(0.0, 0.3, -1.35);
   CAPTURE(gamma);
   const Packing p = test::random_packing(48, 0.86, 31, 0.5, gamma);
-  const Packing q = mirrored(p);
+  const Packing q = mirror_image(p);
   REQUIRE(p.contacts.size() > 40);
   const ForceEvaluation e = evaluate_forces(p, ModelParams{});
   const ForceEvaluation m = evaluate_forces(q, ModelParams{});
@@ -83,17 +59,17 @@ TEST_CASE("every backend relaxes a frictional packing and its mirror image to mi
   const Packing start = test::random_packing(16, 0.84, 7, mu);
   const Relaxer relax = test::relaxer_for(backend);
   const MinimizeResult r = relax(start);
-  const MinimizeResult s = relax(mirrored(start));
+  const MinimizeResult s = relax(mirror_image(start));
   REQUIRE(r.ok());
   REQUIRE(s.ok());
-  const Packing image = mirrored(r.packing);
+  const Packing image = mirror_image(r.packing);
   const Measurements a = measure(r.packing), b = measure(s.packing);
   INFO("Sigma_hat_xy " << a.sigma_hat_xy << " and, mirrored, " << b.sigma_hat_xy
                        << "; largest displacement from the mirror image "
-                       << max_displacement(image, s.packing));
+                       << test::max_displacement(image, s.packing));
   // The two runs differ by rounding only (-x wraps to L - x), which the
   // relaxation carries to its end; it must not grow to a different packing.
-  CHECK(max_displacement(image, s.packing) < 1e-6);
+  CHECK(test::max_displacement(image, s.packing) < 1e-6);
   CHECK(s.packing.contacts.size() == r.packing.contacts.size());
   CHECK_THAT(b.sigma_hat_xy, WithinAbs(-a.sigma_hat_xy, 1e-6));
   CHECK_THAT(b.phi, WithinRel(a.phi, 1e-12));
@@ -123,17 +99,17 @@ TEST_CASE("a whole compression by the default from a start and from its mirror i
   };
   const Packing start = generate_packing(c.start);
   const BisectionResult<Packing> a = jam(start);
-  const BisectionResult<Packing> b = jam(mirrored(start));
+  const BisectionResult<Packing> b = jam(mirror_image(start));
   REQUIRE(a.stop == BisectionStop::jammed);
   REQUIRE(b.stop == BisectionStop::jammed);
   const Measurements ma = measure(a.state), mb = measure(b.state);
   INFO("phi_J " << ma.phi << " and " << mb.phi << "; Sigma_hat_xy " << ma.sigma_hat_xy << " and "
                 << mb.sigma_hat_xy << "; largest displacement from the mirror image "
-                << max_displacement(mirrored(a.state), b.state));
+                << test::max_displacement(mirror_image(a.state), b.state));
   CHECK(a.counts.accepted == b.counts.accepted);
   CHECK(a.counts.trials == b.counts.trials);
   CHECK_THAT(mb.phi, WithinRel(ma.phi, 1e-12));
-  CHECK(max_displacement(mirrored(a.state), b.state) < 1e-7);
+  CHECK(test::max_displacement(mirror_image(a.state), b.state) < 1e-7);
   // At U/N ~ 1e-16 the pressure is small, so Sigma_hat_xy magnifies the
   // difference: 8e-5 at seed 2 for a displacement of 1.4e-9.
   CHECK_THAT(mb.sigma_hat_xy, WithinAbs(-ma.sigma_hat_xy, 1e-3));

@@ -52,6 +52,12 @@ double disk_area(const std::vector<double>& diameters);
 /// new ones with xi = 0 sticking, drops those that no longer overlap.
 void sync_contacts(Packing& p);
 
+/// The mirror image x -> -x of `p`: positions (-x, y) re-wrapped, gamma,
+/// angles and tangential stretches negated, so that forces map to
+/// (-F_x, F_y), torques and Sigma_xy change sign and U is unchanged
+/// (tests/system/test_mirror.cpp).
+Packing mirror_image(const Packing& p);
+
 /// Checks internal consistency (sizes, finite values, wrapped positions,
 /// sorted unique contacts within range, a box L and image shift |gamma| L of
 /// at most 2^32 smallest diameters, beyond which double precision cannot
