@@ -169,6 +169,14 @@ if(EXISTS /usr/bin/python3)
     set_tests_properties(validate.${study}_smoke PROPERTIES
       TIMEOUT 300 LABELS validate FIXTURES_REQUIRED ${study}_smoke
       FIXTURES_SETUP ${study}_report)
+    # The study ran jamode in its work folder with relative names: its files
+    # (committed at the full scales) hold no path of this machine.
+    add_test(NAME validate.${study}_smoke_no_paths
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_no_machine_paths.py
+                     ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/work
+                     ${CMAKE_CURRENT_BINARY_DIR}/${study}_smoke/out)
+    set_tests_properties(validate.${study}_smoke_no_paths PROPERTIES
+      TIMEOUT 60 LABELS validate FIXTURES_REQUIRED ${study}_report)
   endforeach()
   # paper_figures carries an earlier report's analysis forward: from the smoke
   # report alone, with no ensemble file in its work folder, it must draw the

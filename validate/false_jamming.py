@@ -96,13 +96,24 @@ def file_name(scale, n, mu, tag):
     return f"{SCALES[scale]['prefix']}cj{n}_mu{mu_text(mu)}_{tag}.h5"
 
 
+def run_in(jamode, args, cwd, **kw):
+    """Run jamode in folder cwd as `jamode ARGS` with file names relative to cwd.
+
+    The output files' command_line header is argv joined, so it then records
+    `jamode --protocol ... --out cj16_mu0.1_strict.h5` and no path of the
+    machine the ensemble was made on (the ensembles' files are committed).
+    """
+    return subprocess.run(["jamode"] + args, executable=os.path.abspath(jamode), cwd=cwd, **kw)
+
+
 def run_ensemble(jamode, path, n, mu, count, options, extra, jobs):
-    command = [jamode, "--protocol", "compress", "--quiet", "--N", str(n), "--mu", mu_text(mu),
-               "--count", str(count), "--jobs", str(jobs), "--out", path] + extra + options
-    print("running:", " ".join(command[1:]), flush=True)
-    done = subprocess.run(command)
+    work_dir, name = os.path.split(os.path.abspath(path))
+    command = ["--protocol", "compress", "--quiet", "--N", str(n), "--mu", mu_text(mu),
+               "--count", str(count), "--jobs", str(jobs), "--out", name] + extra + options
+    print("running: jamode", " ".join(command), flush=True)
+    done = run_in(jamode, command, work_dir)
     if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} exited with {done.returncode}")
+        raise RuntimeError(f"jamode {' '.join(command)} exited with {done.returncode}")
 
 
 class BusyFile(RuntimeError):

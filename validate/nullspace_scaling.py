@@ -42,13 +42,12 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from jamode_plot import InputError, make_output_dir, plt, run_main, save_figure  # noqa: E402
 from false_jamming import SCALES as FJ_SCALES, STRICT, file_name, mu_text, run_ensemble, \
-    write_csv  # noqa: E402
+    run_in, write_csv  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -63,7 +62,8 @@ MU_COLOUR = {0.01: "tab:green", 0.1: "tab:blue", 1.0: "tab:red"}
 
 
 def nullspace_rows(jamode, path):
-    done = subprocess.run([jamode, "nullspace", path, "--json"], capture_output=True, text=True)
+    work_dir, name = os.path.split(os.path.abspath(path))
+    done = run_in(jamode, ["nullspace", name, "--json"], work_dir, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"jamode nullspace {path}: exit {done.returncode}: {done.stderr.strip()}")
     return json.loads(done.stdout)

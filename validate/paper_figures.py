@@ -76,6 +76,9 @@ phi_J - D, and a failed compression's record at once); A is
 --delta-gamma 1e-10` (100x SPEC's 1e-12 unjamming increment, as every
 committed B result: the same loop with 100x fewer minimizations). SPEC's
 protocol otherwise (dphi = dgamma = 1e-4, gamma_max = 1, strict rule).
+Every run is made inside WORK_DIR as `jamode ...` with relative file names,
+so a file's command_line header (and the partial files kept from it) holds
+no path of the machine it was made on.
 
 Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
   smoke   N = 16, mu = 0.1, seed 2 only, SJ at D = 0.005, dphi = dgamma =
@@ -125,7 +128,6 @@ import lzma
 import math
 import os
 import shutil
-import subprocess
 import sys
 import time
 
@@ -133,7 +135,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from jamode_plot import (InputError, SIGMA_HAT, make_output_dir, plt,  # noqa: E402
                          protocol_style, run_main, save_figure)
-from false_jamming import BusyFile, mu_text, read_ensemble, run_ensemble  # noqa: E402
+from false_jamming import BusyFile, mu_text, read_ensemble, run_ensemble, run_in  # noqa: E402
 from plot_analysis import gaussian_pdf, weibull_pdf  # noqa: E402
 
 import h5py  # noqa: E402
@@ -438,8 +440,8 @@ def estimate(runs, work_dir, jobs, skip=(), prior=None):
 
 
 def run_jamode(jamode, args, cwd):
-    print("running:", " ".join(args), flush=True)
-    done = subprocess.run([jamode] + args, cwd=cwd)
+    print("running: jamode", " ".join(args), flush=True)
+    done = run_in(jamode, args, cwd)
     if done.returncode != 0:
         raise RuntimeError(f"jamode {' '.join(args)} exited with {done.returncode}")
 
@@ -470,7 +472,7 @@ def execute(run, sc, jamode, work_dir, jobs):
 
 
 def jamode_json(jamode, args, cwd, save=None):
-    done = subprocess.run([jamode] + args + ["--json"], cwd=cwd, capture_output=True, text=True)
+    done = run_in(jamode, args + ["--json"], cwd, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"jamode {' '.join(args)}: exit {done.returncode}: "
                            f"{done.stderr.strip()}")
