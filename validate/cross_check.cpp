@@ -101,74 +101,19 @@
 #include "jamode/integrate/backends.hpp"
 #include "jamode/packing/generate.hpp"
 
+#include "study.hpp"
+
 using namespace jamode;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// ------------------------------------------------------------------ output
-
-struct Context {
-  bool quick = false;
-  std::string out_dir;  // empty: no files
-  int failed_checks = 0;
-  int checks = 0;
-};
-
-/// A claim the study makes, checked where it is measured.
-void check(Context& ctx, bool ok, const std::string& claim) {
-  ++ctx.checks;
-  if (!ok) ++ctx.failed_checks;
-  std::printf("  check %-6s %s\n", ok ? "ok" : "FAILED", claim.c_str());
-  std::fflush(stdout);
-}
-
-std::string format(const char* f, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* f, ...) {
-  va_list args, again;
-  va_start(args, f);
-  va_copy(again, args);
-  const int n = std::vsnprintf(nullptr, 0, f, args);
-  va_end(args);
-  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
-  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, f, again);
-  va_end(again);
-  return out;
-}
-
-struct FileError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-/// One CSV file of the study (nothing is written without --out).
-class Csv {
- public:
-  Csv(const Context& ctx, const std::string& name, const std::string& header) {
-    if (ctx.out_dir.empty()) return;
-    path_ = ctx.out_dir + "/cross_check_" + name + ".csv";
-    file_ = std::fopen(path_.c_str(), "w");
-    if (!file_) throw FileError("cannot write " + path_);
-    std::fprintf(file_, "%s\n", header.c_str());
-  }
-  Csv(const Csv&) = delete;
-  Csv& operator=(const Csv&) = delete;
-  ~Csv() {
-    if (file_) std::fclose(file_);
-  }
-  void row(const std::string& line) {
-    if (!file_) return;
-    std::fprintf(file_, "%s\n", line.c_str());
-    std::fflush(file_);
-  }
-
- private:
-  std::string path_;
-  FILE* file_ = nullptr;
-};
+using study::check;
+using study::Clock;
+using study::Context;
+using study::Csv;
+using study::FileError;
+using study::format;
+using study::seconds_since;
 
 /// Least-squares slope of log y against log x over the points with
 /// x_lo <= x <= x_hi and y finite and positive; NaN with fewer than 3.
@@ -846,6 +791,7 @@ int main(int argc, char** argv) {
     return 2;
   };
   Context ctx;
+  ctx.study = "cross_check";
   std::string wanted;
   for (int k = 1; k < argc; ++k) {
     const bool has_value = k + 1 < argc;
