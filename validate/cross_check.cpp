@@ -107,13 +107,7 @@ using namespace jamode;
 
 namespace {
 
-using study::check;
-using study::Clock;
-using study::Context;
-using study::Csv;
-using study::FileError;
-using study::format;
-using study::seconds_since;
+using namespace study;  // Context, check, format, Csv, Clock (validate/study.hpp)
 
 /// Least-squares slope of log y against log x over the points with
 /// x_lo <= x <= x_hi and y finite and positive; NaN with fewer than 3.

@@ -133,13 +133,7 @@ using namespace jamode;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-using study::check;
-using study::Clock;
-using study::Context;
-using study::Csv;
-using study::FileError;
-using study::format;
-using study::seconds_since;
+using namespace study;  // Context, check, format, Csv, Clock (validate/study.hpp)
 
 std::string quoted(const std::string& s) {
   std::string q = "\"";
