@@ -106,7 +106,10 @@ target_link_libraries(jamode_lib
   PRIVATE jamode_warnings CLI11::CLI11 hdf5::hdf5
           SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsolklu)
 if(JAMODE_NATIVE)
-  target_compile_options(jamode_lib PUBLIC -march=native)
+  # -ffp-contract=off: GCC would otherwise fuse a * b + c into one FMA
+  # instruction wherever the CPU has one, which rounds once instead of twice
+  # and so changes the bits of every trajectory against the portable build.
+  target_compile_options(jamode_lib PUBLIC -march=native -ffp-contract=off)
 endif()
 
 add_executable(jamode src/cli/main.cpp)
