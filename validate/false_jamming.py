@@ -49,6 +49,7 @@ jammed, false jam, unjammed nor failed) or a run fails to start.
 import argparse
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -103,7 +104,12 @@ def run_in(jamode, args, cwd, **kw):
     `jamode --protocol ... --out cj16_mu0.1_strict.h5` and no path of the
     machine the ensemble was made on (the ensembles' files are committed).
     """
-    return subprocess.run(["jamode"] + args, executable=os.path.abspath(jamode), cwd=cwd, **kw)
+    # A bare name is looked up on PATH, as the shell would; a path is made
+    # absolute, since the run's folder is not this one.
+    path = os.path.abspath(jamode) if os.sep in jamode else shutil.which(jamode)
+    if path is None:
+        raise InputError(f"{jamode}: not found on PATH")
+    return subprocess.run(["jamode"] + args, executable=path, cwd=cwd, **kw)
 
 
 def run_ensemble(jamode, path, n, mu, count, options, extra, jobs):
