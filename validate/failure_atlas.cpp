@@ -103,7 +103,6 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
-#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <functional>

@@ -4,7 +4,8 @@ usage: check_no_machine_paths.py DIR...
 
 Every file under each DIR (the ensembles, their checkpoints, the JSON and CSV
 written from them) is searched for the folder's absolute path and for the
-build folder's, and every jamode file's command_line header must read
+folder two levels above it (the build's tests folder, which holds every
+smoke study's folders), and every jamode file's command_line header must read
 `jamode ...`: the studies run jamode inside their work folder with relative
 file names, so that their committed files say nothing about where they ran.
 """
