@@ -15,6 +15,7 @@
 #include "jamode/core/error.hpp"
 #include "jamode/system/jacobian.hpp"
 #include "condensed_solver.hpp"
+#include "sundials_callbacks.hpp"
 
 namespace jamode {
 
@@ -122,62 +123,7 @@ struct ArkodeIntegrator::Handles {
   }
 };
 
-// The C callbacks: never let an exception escape into SUNDIALS.
-struct ArkodeIntegrator::Callbacks {
-  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
-    auto* self = static_cast<ArkodeIntegrator*>(data);
-    try {
-      self->system_->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* data) {
-    auto* self = static_cast<ArkodeIntegrator*>(data);
-    try {
-      self->system_->roots(t, N_VGetArrayPointer(y), g);
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int jacobian(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* data,
-                      N_Vector, N_Vector, N_Vector) {
-    auto* self = static_cast<ArkodeIntegrator*>(data);
-    try {
-      ++self->jac_evals_;
-      self->h_->jacobian->write_csr(SUNSparseMatrix_IndexPointers(J),
-                                    SUNSparseMatrix_IndexValues(J), SUNSparseMatrix_Data(J), t,
-                                    N_VGetArrayPointer(y));
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int linsys(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, SUNMatrix /*M*/,
-                    sunbooleantype jok, sunbooleantype* jcur, sunrealtype gamma, void* data,
-                    N_Vector, N_Vector, N_Vector) {
-    auto* self = static_cast<ArkodeIntegrator*>(data);
-    try {
-      const bool evaluated = self->h_->condensed->linsys(t, N_VGetArrayPointer(y), A, jok, gamma);
-      if (evaluated) ++self->jac_evals_;
-      *jcur = evaluated ? SUNTRUE : SUNFALSE;
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static void error(int /*code*/, const char* module, const char* function, char* msg,
-                    void* data) {
-    auto* self = static_cast<ArkodeIntegrator*>(data);
-    self->last_message_ = std::string(module) + "::" + function + ": " + msg;
-  }
-};
+using Callbacks = detail::SundialsCallbacks<ArkodeIntegrator>;
 
 ArkodeIntegrator::ArkodeIntegrator(const ArkodeOptions& options)
     : options_(options), h_(std::make_unique<Handles>()) {
@@ -307,7 +253,7 @@ void ArkodeIntegrator::attach_linear_solver(bool rebuild) {
     if (h_->condensed->update(*system_) || rebuild) {
       check(ARKStepSetLinearSolver(h_->mem, h_->condensed->solver(), h_->condensed->matrix()),
             "ARKStepSetLinearSolver");
-      check(ARKStepSetLinSysFn(h_->mem, &Callbacks::linsys), "ARKStepSetLinSysFn");
+      check(ARKStepSetLinSysFn(h_->mem, &Callbacks::arkode_linsys), "ARKStepSetLinSysFn");
     }
     return;
   }

@@ -14,6 +14,7 @@
 #include "jamode/core/error.hpp"
 #include "jamode/system/jacobian.hpp"
 #include "condensed_solver.hpp"
+#include "sundials_callbacks.hpp"
 
 namespace jamode {
 
@@ -56,61 +57,7 @@ struct CvodeIntegrator::Handles {
   }
 };
 
-struct CvodeIntegrator::Callbacks {
-  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
-    auto* self = static_cast<CvodeIntegrator*>(data);
-    try {
-      self->system_->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* data) {
-    auto* self = static_cast<CvodeIntegrator*>(data);
-    try {
-      self->system_->roots(t, N_VGetArrayPointer(y), g);
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int jacobian(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* data,
-                      N_Vector, N_Vector, N_Vector) {
-    auto* self = static_cast<CvodeIntegrator*>(data);
-    try {
-      ++self->jac_evals_;
-      self->h_->jacobian->write_csr(SUNSparseMatrix_IndexPointers(J),
-                                    SUNSparseMatrix_IndexValues(J), SUNSparseMatrix_Data(J), t,
-                                    N_VGetArrayPointer(y));
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static int linsys(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, sunbooleantype jok,
-                    sunbooleantype* jcur, sunrealtype gamma, void* data, N_Vector, N_Vector,
-                    N_Vector) {
-    auto* self = static_cast<CvodeIntegrator*>(data);
-    try {
-      const bool evaluated = self->h_->condensed->linsys(t, N_VGetArrayPointer(y), A, jok, gamma);
-      if (evaluated) ++self->jac_evals_;
-      *jcur = evaluated ? SUNTRUE : SUNFALSE;
-      return 0;
-    } catch (...) {
-      self->pending_ = std::current_exception();
-      return -1;
-    }
-  }
-  static void error(int /*code*/, const char* module, const char* function, char* msg,
-                    void* data) {
-    auto* self = static_cast<CvodeIntegrator*>(data);
-    self->last_message_ = std::string(module) + "::" + function + ": " + msg;
-  }
-};
+using Callbacks = detail::SundialsCallbacks<CvodeIntegrator>;
 
 CvodeIntegrator::CvodeIntegrator(const CvodeOptions& options)
     : options_(options), h_(std::make_unique<Handles>()) {
@@ -187,7 +134,7 @@ void CvodeIntegrator::attach_linear_solver(bool pattern_changed) {
     if (h_->condensed->update(*system_) || pattern_changed) {
       check(CVodeSetLinearSolver(h_->mem, h_->condensed->solver(), h_->condensed->matrix()),
             "CVodeSetLinearSolver");
-      check(CVodeSetLinSysFn(h_->mem, &Callbacks::linsys), "CVodeSetLinSysFn");
+      check(CVodeSetLinSysFn(h_->mem, &Callbacks::cvode_linsys), "CVodeSetLinSysFn");
     }
     return;
   }

@@ -212,7 +212,7 @@ def fake_ensemble(path, n):
 
 
 class PartialFiles(Fire128):
-    cj_at = (128, 3.0)
+    cj_at = (128, 1.0)  # 50 seeds (mu = 3 and 10 have 60)
     sj_at = (128, 1.0, 0.005)
 
     def setUp(self):

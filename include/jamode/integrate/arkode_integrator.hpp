@@ -34,6 +34,11 @@
 
 namespace jamode {
 
+namespace detail {
+template <class Integrator>
+struct SundialsCallbacks;  // the C callbacks given to SUNDIALS (src/integrate)
+}  // namespace detail
+
 struct ArkodeOptions {
   bool implicit = false;                               ///< DIRK (true) or ERK
   std::string table = "ARKODE_DORMAND_PRINCE_7_4_5";  ///< ERK table name
@@ -71,9 +76,6 @@ class ArkodeIntegrator final : public Integrator {
   /// contacts, which a step longer than the contact misses.
   double last_step() const;
 
-  /// Used by the C callbacks.
-  struct Callbacks;
-
  private:
   void create(double t0);
   void restart(bool size_changed);
@@ -98,7 +100,7 @@ class ArkodeIntegrator final : public Integrator {
   double wall_ = 0.0;
   std::int64_t jac_evals_ = 0;
 
-  friend struct Callbacks;
+  friend struct detail::SundialsCallbacks<ArkodeIntegrator>;  // the C callbacks
 };
 
 /// The explicit tables selectable by name (ARKODE_* enum spelling).

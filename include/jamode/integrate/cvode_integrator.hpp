@@ -32,6 +32,11 @@
 
 namespace jamode {
 
+namespace detail {
+template <class Integrator>
+struct SundialsCallbacks;  // the C callbacks given to SUNDIALS (src/integrate)
+}  // namespace detail
+
 enum class KluOrdering { amd = 0, colamd = 1, natural = 2 };
 
 struct CvodeOptions {
@@ -68,8 +73,6 @@ class CvodeIntegrator final : public Integrator {
   int last_order() const { return last_order_; }
   double last_step() const { return last_step_; }
 
-  struct Callbacks;
-
  private:
   void create();
   void reinitialize();
@@ -95,7 +98,7 @@ class CvodeIntegrator final : public Integrator {
   double wall_ = 0.0;
   std::int64_t jac_evals_ = 0;
 
-  friend struct Callbacks;
+  friend struct detail::SundialsCallbacks<CvodeIntegrator>;  // the C callbacks
 };
 
 }  // namespace jamode
