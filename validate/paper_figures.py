@@ -197,13 +197,16 @@ def _fire128():
     ens = {(16, 0.1): (20, {0.002: 10, 0.005: 10, 0.01: 10, 0.02: 10}),
            (32, 0.1): (20, {0.005: 20, 0.01: 20, 0.02: 20}),
            (64, 0.1): (50, {0.005: 50, 0.01: 50})}
-    ens.update({(128, mu): (50, {0.005: 50}) for mu in FULL_MU})
-    ens[(128, 0.1)] = (50, {0.005: 50, 0.01: 50})  # two offsets for Fig. 3(b) at N = 128
+    # SJ at two offsets per seed, pooled in Fig. 2 as the paper pools its series
+    # phi_alpha: at one offset only 20-78% of the seeds jam by gamma = 1, short
+    # of the paper's "more than 50 MS packings at each mu".
+    ens.update({(128, mu): (50, {0.0025: 50, 0.005: 50}) for mu in FULL_MU})
+    ens[(128, 0.1)] = (50, {0.0025: 50, 0.005: 50, 0.01: 50})  # and Fig. 3(b) at N = 128
     # At mu = 3 and 10, 3 of the first 50 compressions end at the step cap and
     # a few creep towards jamming for days (SPEC 6.1's step only halves), so
     # 60 seeds give Fig. 2 at least 50 jammed CJ packings per mu.
     for mu in (3.0, 10.0):
-        ens[(128, mu)] = (60, {0.005: 60})
+        ens[(128, mu)] = (60, {0.0025: 60, 0.005: 60})
     fire = ["--integrator", "fire"]
     return scale("fire_", fire, fire, ens, fig2=(128, FULL_MU), fig3a=(128, FULL_MU),
                  fig3b=(0.1, [16, 32, 64, 128]), fig4=(128, [0.0, 0.1, 1.0]),
