@@ -99,11 +99,12 @@ Scales (seeds 1..M; the counts are per (N, mu) and per offset D):
           and 500 at mu = 0; far beyond a small machine (the estimate
           printed before starting says how far)
   fire128 Figs. 2-5 at the paper's N = 128 and 10 mu with --integrator fire
-          (CJ 50, SJ 50 at D = 0.005 per mu; files fire_*), and Fig. 3(b)
+          (CJ 50, SJ 50 at D = 0.0025 and 0.005 per mu, pooled; 60 at
+          mu = 3 and 10; files fire_*), and Fig. 3(b)
           at mu = 0.1 over N = 16 (the medium scale's counts and offsets),
           32 (CJ 20, SJ 20 at D = 0.005, 0.01 as validate/results/
           ensemble_n32, and 0.02), 64 (CJ 50, SJ 50 at D = 0.005 and 0.01)
-          and 128 (D = 0.005 and 0.01): SPEC's labelled fast
+          and 128 (D = 0.0025, 0.005 and 0.01): SPEC's labelled fast
           mode, certified under the strict rule, but a different (inertial)
           path to each frictional packing than the default's; no A/B or
           null space (those are N = 16 studies)
