@@ -92,6 +92,8 @@ struct ProtocolArgs {
   bool quiet = false;
   double checkpoint_every = 60.0;  ///< seconds between a packing's checkpoints
   bool no_checkpoints = false;
+  /// Seconds after which a packing steps aside for those not yet started (0: never).
+  double defer_after = 1800.0;
 };
 
 // ---- interruption: a killed run keeps every finished packing -------------
@@ -216,6 +218,9 @@ void validate(ProtocolArgs& a) {
   if (!(a.checkpoint_every >= 0 && std::isfinite(a.checkpoint_every)))
     throw ConfigError("--checkpoint-every must be a finite number of seconds >= 0 (got " +
                       exact(a.checkpoint_every) + ")");
+  if (!(a.defer_after >= 0 && std::isfinite(a.defer_after)))
+    throw ConfigError("--defer-after must be a finite number of seconds >= 0 (got " +
+                      exact(a.defer_after) + ")");
 }
 
 /// The parameters that define the run: a file made with other values cannot
@@ -412,11 +417,17 @@ class FileCheckpointer : public Checkpointer {
  public:
   using Say = std::function<void(const std::string&)>;
   /// `say` prints a line for the user (unless --quiet), `warn` one on stderr.
+  /// With `may_defer` (run_deferrable_tasks), a packing that has run for
+  /// `defer_after` seconds (> 0) of wall time, counting the runs it was
+  /// resumed from, saves a checkpoint and steps aside (throws TaskDeferred
+  /// from save()) when may_defer() allows: it goes on from there after the
+  /// packings not yet started.
   FileCheckpointer(std::string path, const Task& task,
                    const std::map<std::string, std::string>& parameters, double every, Say say,
-                   Say warn)
+                   Say warn, const MayDefer* may_defer = nullptr, double defer_after = 0.0)
       : path_(std::move(path)), task_(task), parameters_(parameters), every_(every),
-        say_(std::move(say)), warn_(std::move(warn)) {}
+        say_(std::move(say)), warn_(std::move(warn)), may_defer_(may_defer),
+        defer_after_(defer_after) {}
 
   std::optional<ProtocolCheckpoint> resume() override {
     std::error_code ec;
@@ -436,6 +447,7 @@ class FileCheckpointer : public Checkpointer {
              << c.counts_before.minimizations + c.run.counts.trials << " minimizations and "
              << std::setprecision(4) << c.wall_seconds << " s done)";
         say_(note.str());
+        wall_before_ = c.wall_seconds;
         return std::move(file.checkpoint);
       }
     } catch (const InputError& e) {
@@ -448,7 +460,8 @@ class FileCheckpointer : public Checkpointer {
   }
 
   bool due() override {
-    return !failed_ && std::chrono::duration<double>(Clock::now() - last_).count() >= every_;
+    return !failed_ && (std::chrono::duration<double>(Clock::now() - last_).count() >= every_ ||
+                        wants_to_step_aside());
   }
 
   void save(const ProtocolCheckpoint& c) override {
@@ -465,6 +478,14 @@ class FileCheckpointer : public Checkpointer {
       warn_("packing " + task_.id + ": checkpoints stopped (" + e.what() + ")");
     }
     last_ = Clock::now();
+    if (!failed_ && wants_to_step_aside()) {
+      std::ostringstream note;
+      note << "packing " << task_.id << ": steps aside after " << std::setprecision(4)
+           << c.wall_seconds << " s (--defer-after), to go on from its checkpoint once the "
+           << "packings not yet started have started";
+      say_(note.str());
+      throw TaskDeferred{};
+    }
   }
 
  private:
@@ -474,6 +495,17 @@ class FileCheckpointer : public Checkpointer {
   const std::map<std::string, std::string>& parameters_;
   double every_;
   Say say_, warn_;
+  bool wants_to_step_aside() const {
+    return may_defer_ && defer_after_ > 0.0 &&
+           wall_before_ + std::chrono::duration<double>(Clock::now() - started_).count() >=
+               defer_after_ &&
+           (*may_defer_)();
+  }
+
+  const MayDefer* may_defer_;
+  double defer_after_;
+  Clock::time_point started_ = Clock::now();
+  double wall_before_ = 0.0;  ///< of the runs resumed from
   Clock::time_point last_ = Clock::now();
   bool failed_ = false;
 };
@@ -660,13 +692,15 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
 
   // One packing from its Task alone: the same on every thread and process
   // (and from its checkpoint, when it has one, the same again).
-  auto run_one = [&](const Task& t) -> ProtocolResult {
+  // With `may_defer`, a long packing may step aside (--defer-after).
+  auto run_one = [&](const Task& t, const MayDefer* may_defer) -> ProtocolResult {
     if (a.protocol == "A") return protocol_a(t.source->packing, relaxer, a.jamming);
     if (a.protocol == "B") return protocol_b(t.source->packing, a.b, relaxer, a.jamming);
     std::unique_ptr<FileCheckpointer> store;
     if (checkpoints)
       store = std::make_unique<FileCheckpointer>(checkpoint_path(a.out, t.id), t, parameters,
-                                                 a.checkpoint_every, say, warn);
+                                                 a.checkpoint_every, say, warn, may_defer,
+                                                 a.defer_after);
     if (a.protocol == "compress") {
       CompressionOptions c = a.compression;
       c.start.seed = t.seed;
@@ -706,7 +740,7 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
   auto compute_bytes = [&](const std::string& bytes) {
     const ReceivedTask received(bytes);
     const Task& t = received.task;
-    return finished_bytes(finish(t, run_guarded([&] { return run_one(t); })));
+    return finished_bytes(finish(t, run_guarded([&] { return run_one(t, nullptr); })));
   };
 
   // A process of an MPI ensemble other than the writer only computes what the
@@ -907,8 +941,9 @@ void run_protocol(ProtocolArgs& a, Context& ctx) {
           sink(todo[k], f);
         });
   } else {
-    run_tasks(
-        todo.size(), a.jobs, [&](std::size_t k) { return run_one(todo[k]); },
+    run_deferrable_tasks(
+        todo.size(), a.jobs,
+        [&](std::size_t k, const MayDefer& may_defer) { return run_one(todo[k], &may_defer); },
         [&](std::size_t k, ProtocolResult& r) {
           Finished f = finish(todo[k], r);
           sink(todo[k], f);
@@ -1133,6 +1168,13 @@ void add_protocol_options(CLI::App& app, Context& ctx) {
   app.add_flag("--no-checkpoints", a->no_checkpoints,
                "keep no checkpoints (a killed packing then starts afresh); none are kept under "
                "jamode-mpi")
+      ->group(g);
+  app.add_option("--defer-after", a->defer_after,
+                 "compress, shear: a packing still running after this many seconds saves its "
+                 "checkpoint and goes on after the packings not yet started, so that a few slow "
+                 "ones do not hold every thread (same results; only the order of the records "
+                 "changes; 0: never; needs checkpoints)")
+      ->capture_default_str()
       ->group(g);
   app.callback([a, protocol, &app, &ctx] {
     if (!app.get_subcommands().empty()) {

@@ -598,6 +598,8 @@ TEST_CASE("protocol runs refuse bad options and bad input with exit 2 and no out
       {{"--protocol", "compress", "--count", "0"}, "--count"},
       {{"--protocol", "compress", "--jobs", "0"}, "--jobs"},
       {{"--protocol", "compress", "--checkpoint-every", "-1"}, "--checkpoint-every"},
+      {{"--protocol", "compress", "--defer-after", "-1"}, "--defer-after"},
+      {{"--protocol", "compress", "--defer-after", "inf"}, "--defer-after"},
       {{"--protocol", "compress", "--dphi", "0"}, "dphi"},
       {{"--protocol", "compress", "--phi0", "1"}, "phi must lie in (0, 1)"},
       {{"--protocol", "compress", "--phi0", "0.71"}, "random sequential addition"},
@@ -768,6 +770,39 @@ TEST_CASE("a checkpoint of another run, or a damaged one, is not used - the pack
                         Contains("the packing starts afresh"));
   check_same_results(out, reference);
   CHECK_FALSE(exists(ckpt));
+}
+
+TEST_CASE("packings past --defer-after step aside for those not yet started - same bits",
+          "[cli][protocol][checkpoint]") {
+  // Two packings on one thread, each stepping aside (checkpoint, then the
+  // back of the queue) at its first accepted step while a packing has not yet
+  // started: packing 1 does, packing 2 cannot (none waits behind it). So the
+  // records come 2, 1, and each is the bits of a run that never stepped
+  // aside. Shear steps aside in stage to_phi_J (its window made again).
+  const std::string protocol = GENERATE(as<std::string>{}, "compress", "shear");
+  INFO("protocol " << protocol);
+  std::vector<std::string> run = {"--protocol", protocol, "--phi0", "0.5", "--dphi", "1e-3",
+                                  "--count", "2", "--seed", "1", "--jobs", "1"};
+  if (protocol == "shear")
+    run = plus(run, {"--dgamma", "1e-3", "--phi-t-offset", "0.005"});
+  const std::string reference = test::temp_path("cli_defer_reference_" + protocol + ".h5");
+  REQUIRE(jamode_cli(plus(run, {"--out", reference, "--defer-after", "0", "--quiet"})).code == 0);
+  const std::string out = test::temp_path("cli_defer_" + protocol + ".h5");
+  const Run r = jamode_cli(plus(run, {"--out", out, "--overwrite", "--checkpoint-every", "0",
+                                      "--defer-after", "1e-9"}));
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  check_same_results(out, reference);
+  CHECK_FALSE(exists(out + ".checkpoints"));
+  CHECK_THAT(r.out, Contains("packing 000001: steps aside after") &&
+                        Contains("packing 000001: resuming from its checkpoint (stage " +
+                                 std::string(protocol == "shear" ? "to_phi_J" : "compress")));
+  CHECK_THAT(r.out, !Contains("packing 000002: steps aside"));
+  const std::size_t first = r.out.find("packing 000001: " + protocol + " ");
+  const std::size_t second = r.out.find("packing 000002: " + protocol + " ");
+  REQUIRE(first != std::string::npos);
+  REQUIRE(second != std::string::npos);
+  CHECK(second < first);
 }
 
 TEST_CASE("a checkpoint that cannot be written stops that packing's checkpoints, not the packing",

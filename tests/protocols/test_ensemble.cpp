@@ -6,7 +6,9 @@
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <map>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "jamode/core/error.hpp"
 #include "jamode/protocols/ensemble.hpp"
@@ -74,4 +76,67 @@ TEST_CASE("a sink that throws stops run_tasks and its exception comes out unchan
                             }),
                   OutputError);
   CHECK(sunk == 2);
+}
+
+TEST_CASE("run_deferrable_tasks: a task that steps aside runs again after every task not yet started",
+          "[protocols][ensemble]") {
+  // Tasks 0 and 2 step aside on their first run (while may_defer() holds);
+  // on the second they finish. Every task's result reaches the sink once.
+  const int jobs = GENERATE(1, 2);
+  std::mutex mutex;  // the tasks' own bookkeeping, from several threads
+  std::map<std::size_t, int> runs;
+  std::vector<bool> allowed_on_second_run;
+  std::vector<std::size_t> order;
+  run_deferrable_tasks(
+      8, jobs,
+      [&](std::size_t k, const MayDefer& may_defer) {
+        int run = 0;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          run = ++runs[k];
+          if (run == 2) allowed_on_second_run.push_back(may_defer());
+        }
+        if ((k == 0 || k == 2) && may_defer()) throw TaskDeferred{};
+        return numbered(k);
+      },
+      [&](std::size_t k, ProtocolResult&) { order.push_back(k); });
+  REQUIRE(order.size() == 8);
+  std::map<std::size_t, int> sunk;
+  for (std::size_t k : order) ++sunk[k];
+  for (std::size_t k = 0; k < 8; ++k) {
+    INFO("task " << k);
+    CHECK(sunk[k] == 1);
+    CHECK(runs[k] == (k == 0 || k == 2 ? 2 : 1));
+  }
+  // A task on its second run may not step aside again.
+  CHECK(allowed_on_second_run == std::vector<bool>{false, false});
+  // One thread: the tasks that stepped aside come last, in the order they
+  // did. (On two, which thread ends first is up to the scheduler.)
+  if (jobs == 1) CHECK(order == std::vector<std::size_t>{1, 3, 4, 5, 6, 7, 0, 2});
+}
+
+TEST_CASE("run_deferrable_tasks: the last task not yet started is not stepped aside for",
+          "[protocols][ensemble]") {
+  // The last task cannot step aside (none waits behind it); a task that
+  // throws TaskDeferred all the same on its second run becomes a failed result.
+  std::vector<bool> allowed;
+  std::vector<std::size_t> order;
+  std::map<std::size_t, ProtocolResult> results;
+  int run_of_0 = 0;
+  run_deferrable_tasks(
+      3, 1,
+      [&](std::size_t k, const MayDefer& may_defer) -> ProtocolResult {
+        allowed.push_back(may_defer());
+        if (k == 0 && ++run_of_0 <= 2) throw TaskDeferred{};
+        return numbered(k);
+      },
+      [&](std::size_t k, ProtocolResult& r) {
+        order.push_back(k);
+        results.emplace(k, r);
+      });
+  CHECK(allowed == std::vector<bool>{true, true, false, false});
+  CHECK(order == std::vector<std::size_t>{1, 2, 0});
+  CHECK(results.at(0).status == ProtocolStatus::failed);
+  CHECK_THAT(results.at(0).reason, Catch::Matchers::Contains("stepped aside"));
+  CHECK(results.at(1).status == ProtocolStatus::jammed_certified);
 }

@@ -67,6 +67,9 @@ class Checkpointer {
   /// Asked after every accepted trial: is a checkpoint wanted now? (Building
   /// one copies the packing, so it is built only when wanted.)
   virtual bool due() = 0;
+  /// May throw once the checkpoint is kept, to stop the run there (the CLI's
+  /// checkpointer throws TaskDeferred for --defer-after, protocols/ensemble.hpp);
+  /// a protocol run holds nothing that such an exception would lose.
   virtual void save(const ProtocolCheckpoint& checkpoint) = 0;
   /// The most states of a window a checkpoint keeps; the others are made
   /// again from the one before them if the run needs them.

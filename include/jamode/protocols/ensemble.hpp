@@ -31,6 +31,27 @@ void run_tasks(std::size_t n_tasks, int jobs,
                const std::function<ProtocolResult(std::size_t)>& task,
                const std::function<void(std::size_t, ProtocolResult&)>& sink);
 
+/// Thrown by a task of run_tasks to step aside: it is run again (from the
+/// start of its function: a task that steps aside saves what it needs to go
+/// on, a checkpoint) after every task not yet started. Not a std::exception,
+/// so that no handler of a task's own failures takes it for one.
+struct TaskDeferred {};
+
+/// Asked by a running task: may it step aside now? True while some task has
+/// not yet started and this one has not stepped aside before, so a task
+/// steps aside at most once and never for tasks that stepped aside.
+using MayDefer = std::function<bool()>;
+
+/// run_tasks for tasks that may step aside (throw TaskDeferred when
+/// may_defer() holds), so that a few long tasks do not hold every thread
+/// while short ones wait: those go first. A TaskDeferred thrown when
+/// may_defer() is false is an error (a failed result). Tasks are still
+/// computed from their index alone; only the order of the results changes.
+void run_deferrable_tasks(
+    std::size_t n_tasks, int jobs,
+    const std::function<ProtocolResult(std::size_t, const MayDefer&)>& task,
+    const std::function<void(std::size_t, ProtocolResult&)>& sink);
+
 /// task(), or, if it throws a std::exception, a failed result whose reason is
 /// the exception's message: what run_tasks makes of each task.
 ProtocolResult run_guarded(const std::function<ProtocolResult()>& task);
