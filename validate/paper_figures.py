@@ -19,8 +19,10 @@ there), takes every number from `jamode analyze --json`, `jamode compare
                           isostaticity: per mu > 0 and protocol, <z>, the
                           sliding fraction, n_m and the margin <z> - 3 - n_m
   fig2_paired.csv         SJ against the CJ packings of the same seeds (the
-                          paired difference, and the part of the pooled one
-                          that the choice of seeds jammed in shear makes)
+                          paired difference, the part of the pooled one
+                          that the choice of seeds jammed in shear makes,
+                          and the seed-to-seed correlation r), per SJ file
+                          of every N
   fig3_gamma_J.png        <gamma_J> against <phi_t>: (a) per mu at one N,
                           (b) per N at one mu, with CJ's <phi_J> dashed
   fig4_sigma_hat_xy.png   P(Sigma_hat_xy) per mu: CJ with its Gaussian fit,
@@ -910,16 +912,19 @@ PAIRED_CSV = "fig2_paired.csv"
 
 
 def paired_rows(sc, runs, work_dir, out_dir):
-    """Fig. 2's SJ packings against the CJ packings of the same seeds. At one
-    offset only some seeds jam in shear, and if they are not a fair sample of
-    the CJ ensemble the pooled (SJ - CJ)/CJ mixes that selection with the
-    protocol's own effect. Per SJ file of Fig. 2's N whose CJ file is in
-    WORK_DIR, for z and phi_J over the seeds jammed in both: the SJ mean, the
-    CJ mean over those seeds and over all jammed CJ seeds, the paired
-    difference (mean and se of SJ - CJ seed by seed) and the selection
-    (CJ over those seeds minus CJ over all). A file absent now keeps the row
-    of the earlier report's fig2_paired.csv, marked carried."""
-    n, _ = sc["fig2"]
+    """SJ packings against the CJ packings of the same seeds. At one offset
+    only some seeds jam in shear, and if they are not a fair sample of the
+    CJ ensemble the pooled (SJ - CJ)/CJ mixes that selection with the
+    protocol's own effect. Per SJ file (Fig. 2's N, and Fig. 3's series of
+    offsets at smaller N) whose CJ file is in WORK_DIR, for z and phi_J over
+    the seeds jammed in both: the SJ mean, the CJ mean over those seeds and
+    over all jammed CJ seeds, the paired difference (mean and se of SJ - CJ
+    seed by seed), the selection (CJ over those seeds minus CJ over all),
+    the pooled difference (SJ over those seeds minus CJ over all: paired
+    plus selection, se from the two means' se) and r, the correlation of a
+    seed's SJ and CJ values (near 0, pairing gains nothing and the paired
+    difference carries the selection in full). A file absent now keeps the
+    row of the earlier report's fig2_paired.csv, marked carried."""
     earlier = {}
     path = os.path.join(out_dir, PAIRED_CSV)
     if os.path.exists(path):
@@ -928,8 +933,9 @@ def paired_rows(sc, runs, work_dir, out_dir):
                 earlier.setdefault(r["file"], []).append(dict(r, source="carried"))
     rows = []
     for r in runs:
-        if r["kind"] != "sj" or r["N"] != n:
+        if r["kind"] != "sj":
             continue
+        n = r["N"]
         cj_file = cj_name(sc, n, r["mu"])
         try:
             sj = read_ensemble(os.path.join(work_dir, r["file"]))
@@ -944,17 +950,24 @@ def paired_rows(sc, runs, work_dir, out_dir):
             d = np.array([sj_jammed[s][q] - cj_jammed[s][q] for s in seeds])
             same = np.array([cj_jammed[s][q] for s in seeds])
             every = np.array([c[q] for c in cj_jammed.values()])
-            if len(seeds) < 2 or len(every) < 2:
+            if len(seeds) < 3 or len(every) < 2:
                 continue
+            sj_values = np.array([sj_jammed[s][q] for s in seeds])
+            # phi_J's paired difference is -D exactly (r = 1 but for rounding).
+            spread = sj_values.std() > 0 and same.std() > 0
+            r_seed = float(np.corrcoef(same, sj_values)[0, 1]) if spread else float("nan")
             rows.append(dict(file=r["file"], N=n, mu=r["mu"], offset=r["offset"], quantity=q,
-                             n_pairs=len(seeds), sj_mean=float(np.mean([sj_jammed[s][q]
-                                                                       for s in seeds])),
+                             n_pairs=len(seeds), sj_mean=float(sj_values.mean()),
                              cj_same_seeds_mean=float(same.mean()),
                              cj_all_mean=float(every.mean()), cj_all_n=len(every),
                              paired_diff=float(d.mean()),
                              paired_diff_se=float(d.std(ddof=1) / math.sqrt(len(d))),
                              selection=float(same.mean() - every.mean()),
-                             source="this report"))
+                             pooled_diff=float(sj_values.mean() - every.mean()),
+                             pooled_diff_se=float(math.hypot(
+                                 sj_values.std(ddof=1) / math.sqrt(len(seeds)),
+                                 every.std(ddof=1) / math.sqrt(len(every)))),
+                             r_seed=r_seed, source="this report"))
     return rows
 
 

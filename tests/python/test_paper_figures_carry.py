@@ -8,6 +8,7 @@ analyses and files; no jamode run.
 Usage: /usr/bin/python3 tests/python/test_paper_figures_carry.py [-v]
 """
 import os
+import statistics
 import sys
 import tempfile
 import unittest
@@ -332,6 +333,10 @@ class PairedBySeed(unittest.TestCase):
             self.assertAlmostEqual(z["paired_diff"], (-0.1 + 0.0 - 0.1) / 3)
             self.assertAlmostEqual(z["cj_same_seeds_mean"], (3.6 + 3.7 + 3.4) / 3)
             self.assertAlmostEqual(z["selection"], (3.6 + 3.7 + 3.4) / 3 - 3.55)
+            self.assertAlmostEqual(z["pooled_diff"], (3.5 + 3.7 + 3.3) / 3 - 3.55)
+            self.assertAlmostEqual(z["pooled_diff"], z["paired_diff"] + z["selection"])
+            self.assertAlmostEqual(z["r_seed"], statistics.correlation([3.6, 3.7, 3.4],
+                                                                       [3.5, 3.7, 3.3]))
             self.assertEqual(z["source"], "this report")
             pf.write_csv(os.path.join(out, pf.PAIRED_CSV), rows)
             os.remove(os.path.join(work, sj))  # a fresh machine: the earlier row is kept
@@ -339,6 +344,28 @@ class PairedBySeed(unittest.TestCase):
             self.assertEqual([r["source"] for r in again], ["carried", "carried"])
             self.assertEqual(float({r["quantity"]: r for r in again}["z"]["paired_diff"]),
                              z["paired_diff"])
+
+    def test_every_sj_file_is_paired_not_only_fig2s_n(self):
+        # fire64: Fig. 3's series of offsets at N = 32 is paired too.
+        sc = pf.SCALES["fire64"]
+        runs = pf.plan(sc)
+        small = [r for r in runs if r["kind"] == "sj" and r["N"] != sc["fig2"][0]]
+        self.assertTrue(small)
+        r = small[0]
+        with tempfile.TemporaryDirectory() as tmp:
+            work, out = os.path.join(tmp, "w"), os.path.join(tmp, "o")
+            os.makedirs(work)
+            os.makedirs(out)
+            seeds = [(1, 3.6), (2, 3.7), (3, 3.5)]
+            ensemble_with(os.path.join(work, pf.cj_name(sc, r["N"], r["mu"])),
+                          [(k, "jammed_certified", z, 0.8) for k, z in seeds])
+            ensemble_with(os.path.join(work, r["file"]),
+                          [(k, "jammed_certified", z - 0.05, 0.79) for k, z in seeds])
+            rows = [x for x in pf.paired_rows(sc, runs, work, out) if x["file"] == r["file"]]
+            z = {x["quantity"]: x for x in rows}["z"]
+            self.assertEqual(z["N"], r["N"])
+            self.assertAlmostEqual(z["paired_diff"], -0.05)
+            self.assertAlmostEqual(z["r_seed"], 1.0)
 
 
 if __name__ == "__main__":
