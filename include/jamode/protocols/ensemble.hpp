@@ -31,7 +31,7 @@ void run_tasks(std::size_t n_tasks, int jobs,
                const std::function<ProtocolResult(std::size_t)>& task,
                const std::function<void(std::size_t, ProtocolResult&)>& sink);
 
-/// Thrown by a task of run_tasks to step aside: it is run again (from the
+/// Thrown by a task of run_deferrable_tasks to step aside: it is run again (from the
 /// start of its function: a task that steps aside saves what it needs to go
 /// on, a checkpoint) after every task not yet started. Not a std::exception,
 /// so that no handler of a task's own failures takes it for one.
